@@ -1,0 +1,274 @@
+"""LorentzTorque: orbit, tilted-dipole field and electric torque as an FMI 2.0 CS slave.
+
+Thin by design: it declares the variables, calls the physics and stores results.
+Direct feedthrough: outputs are evaluated lazily from the current time, parameters and
+inputs, so fmi2GetReal after fmi2SetReal returns the torque for the inputs just set,
+without a doStep; after doStep(t, h) they belong to t + h.
+"""
+
+import math
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Status
+
+from .. import reference as ref
+from ..attitude import dcm
+from ..constants import B0_DIPOLE, MU_EARTH, OMEGA_EARTH, R_EARTH
+from ..field import dipole_axis, dipole_field, eta_m_at
+from ..orbit import Elements, initial_mean_anomaly, propagate
+from ..torque import charge_moment_torque, report_torque
+from ..vec import matvec, norm, tmatvec
+from .errors import fail
+from .variables import Var, check_range, inp, out, param, register
+
+_ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu")
+_FIELD = (*_ORBIT, "beta_m", "eta_m0", "B0", "omega_earth")
+_Q = ("q1", "q2", "q3", "q4")
+_W = ("wx", "wy", "wz")
+_TORQUE_INIT = (*_FIELD, "Q", "d", "h", "torque_model", "cx", "cy", "cz", *_Q, *_W)
+_PI = math.pi
+
+# Registration order fixes the value references (index in this list): keep it, append only.
+VARIABLES: list[Var] = [
+    param("a", "m", ref.A, "Semi-major axis at t = 0", min=R_EARTH),
+    param("e", "1", ref.E, "Eccentricity, 0 <= e < 1", min=0.0, max=1.0, open_max=True),
+    param("inc", "rad", ref.INC, "Inclination I of the orbit on the equator", min=0.0, max=_PI),
+    param("raan", "rad", ref.RAAN, "Right ascension of the ascending node (Omega)"),
+    param("argp", "rad", ref.ARGP, "Argument of perigee (omega)"),
+    param("f0", "rad", ref.F0, "True anomaly at t = 0"),
+    param("mu", "m3/s2", MU_EARTH, "Earth's gravitational parameter", min=0.0, open_min=True),
+    param("Q", "C", ref.CHARGE, "Electric charge of the satellite"),
+    param("d", "m", ref.D_SHELL, "Diameter of the charged cylindrical shell (axis on body z)", min=0.0),
+    param("h", "m", ref.H_SHELL, "Length of the charged cylindrical shell", min=0.0),
+    param("beta_m", "rad", ref.BETA_M, "Tilt of the dipole axis from Z", min=0.0, max=_PI),
+    param("eta_m0", "rad", ref.ETA_M0, "Right ascension of the geomagnetic equator's node at t = 0"),
+    param("B0", "T.m3", B0_DIPOLE, "Dipole constant l/(4 pi mu0)", min=0.0, open_min=True),
+    param("omega_earth", "rad/s", OMEGA_EARTH, "Earth's rotation rate (dipole and plasma co-rotate)"),
+    Var(
+        "torque_model",
+        "parameter",
+        "",
+        "1: the report's model (50)-(52); 2: charge-moment model",
+        1,
+        type="Integer",
+        min=1,
+        max=2,
+    ),
+    param("cx", "m", 0.0, "Charge centre offset from the centre of mass, body x (model 2)"),
+    param("cy", "m", 0.0, "Charge centre offset from the centre of mass, body y (model 2)"),
+    param("cz", "m", 0.0, "Charge centre offset from the centre of mass, body z (model 2)"),
+    inp("q1", "1", 0.0, "Attitude quaternion of B relative to N, vector part x"),
+    inp("q2", "1", 0.0, "Attitude quaternion, vector part y"),
+    inp("q3", "1", 0.0, "Attitude quaternion, vector part z"),
+    inp("q4", "1", 1.0, "Attitude quaternion, scalar part (last)"),
+    inp("wx", "rad/s", 0.0, "Body angular rate about body x"),
+    inp("wy", "rad/s", 0.0, "Body angular rate about body y"),
+    inp("wz", "rad/s", 0.0, "Body angular rate about body z"),
+    # (W x v)_x has no W_x: each body component skips its own rate (both models).
+    out("Mx", "N.m", "Electric torque, body x", (*_Q, "wy", "wz"), _TORQUE_INIT),
+    out("My", "N.m", "Electric torque, body y", (*_Q, "wx", "wz"), _TORQUE_INIT),
+    out("Mz", "N.m", "Electric torque, body z", (*_Q, "wx", "wy"), _TORQUE_INIT),
+    out("MX", "N.m", "Electric torque in N, X", (*_Q, *_W), _TORQUE_INIT),
+    out("MY", "N.m", "Electric torque in N, Y", (*_Q, *_W), _TORQUE_INIT),
+    out("MZ", "N.m", "Electric torque in N, Z", (*_Q, *_W), _TORQUE_INIT),
+    out("BX", "T", "Geomagnetic field in N, X", (), _FIELD),
+    out("BY", "T", "Geomagnetic field in N, Y", (), _FIELD),
+    out("BZ", "T", "Geomagnetic field in N, Z", (), _FIELD),
+    out("Bx", "T", "Geomagnetic field in B, x", _Q, (*_FIELD, *_Q)),
+    out("By", "T", "Geomagnetic field in B, y", _Q, (*_FIELD, *_Q)),
+    out("Bz", "T", "Geomagnetic field in B, z", _Q, (*_FIELD, *_Q)),
+    out("B", "T", "Geomagnetic field magnitude (45)", (), _FIELD),
+    out("X", "m", "Position in N, X", (), _ORBIT),
+    out("Y", "m", "Position in N, Y", (), _ORBIT),
+    out("Z", "m", "Position in N, Z", (), _ORBIT),
+    out("VX", "m/s", "Velocity in N, X", (), _ORBIT),
+    out("VY", "m/s", "Velocity in N, Y", (), _ORBIT),
+    out("VZ", "m/s", "Velocity in N, Z", (), _ORBIT),
+    out("f", "rad", "True anomaly (continuous, not wrapped)", (), _ORBIT),
+    out("r", "m", "Geocentric distance", (), _ORBIT),
+]
+_STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
+_PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
+_INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")
+_OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
+_ATTITUDE_OUTPUTS = ("Mx", "My", "Mz", "MX", "MY", "MZ", "Bx", "By", "Bz")  # need the inputs
+_ORBIT_OUTPUTS = ("BX", "BY", "BZ", "B", "X", "Y", "Z", "VX", "VY", "VZ", "f", "r")
+QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
+
+DESCRIPTION = (
+    "Orbit (Kepler), tilted-dipole geomagnetic field and the electric (Lorentz) torque on a "
+    "charged satellite, after Bento, Orlando & Zanardi (INPE 2009), as an FMI 2.0 CS unit."
+)
+DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": ref.PERIOD, "stepSize": 1.0}
+
+
+def parameter_errors(values: dict[str, float]) -> list[str]:
+    """Messages for invalid parameters, one line each (empty if all are valid)."""
+    errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
+    a, e = values["a"], values["e"]
+    if not errors and a * (1.0 - e) < R_EARTH:
+        errors.append(
+            f"parameters a = {a!r} m and e = {e!r} put the perigee a(1 - e) = {a * (1 - e):.1f} m "
+            f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
+        )
+    return errors
+
+
+class LorentzTorque(Fmi2Slave):
+    author = "lorentz-fmu"
+    description = DESCRIPTION
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for v in VARIABLES:
+            if v.causality != "output":
+                setattr(self, v.name, v.start)
+        self._t = 0.0
+        self._values = dict.fromkeys(_OUTPUTS, 0.0)
+        self._dirty = True  # outputs must be re-evaluated
+        self._params_changed = True
+        self._valid = False  # parameters checked and good
+        self._orbit_t: float | None = None
+        self._input_error = ""
+        self._warned_norm = False
+        register(self, VARIABLES, self._getter, self._setter)
+
+    # --- FMI seam -----------------------------------------------------------------------
+    def _getter(self, name: str):
+        if name not in self._values:
+            return lambda: getattr(self, name)
+
+        def get() -> float:
+            if self._dirty:
+                self._evaluate()
+            return self._values[name]
+
+        return get
+
+    def _setter(self, name: str):
+        is_input = name in _INPUTS
+
+        def set_(value) -> None:
+            setattr(self, name, value)
+            self._dirty = True
+            if not is_input:
+                self._params_changed = True
+
+        return set_
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = float(start_time)
+        self._dirty = True
+
+    def exit_initialization_mode(self):
+        errors = self._check_parameters()
+        if errors:
+            fail(self, errors)
+
+    def do_step(self, current_time, step_size):
+        if self._dirty:
+            self._evaluate()
+        if not self._valid:
+            self.log(
+                "doStep with invalid parameters: " + "; ".join(self._check_parameters()),
+                Fmi2Status.discard,
+            )
+            return False
+        if self._input_error:
+            self.log(
+                f"doStep at t = {current_time!r} s discarded: {self._input_error}",
+                Fmi2Status.discard,
+            )
+            return False
+        self._t = current_time + step_size
+        self._dirty = True
+        return True
+
+    def _get_fmu_state(self):
+        return {
+            "t": self._t,
+            "warned_norm": self._warned_norm,
+            "vars": {n: getattr(self, n) for n in _STATE_VARS},
+        }
+
+    def _set_fmu_state(self, state):
+        for n, value in state["vars"].items():
+            setattr(self, n, value)
+        self._t = state["t"]
+        self._warned_norm = state["warned_norm"]
+        self._dirty = self._params_changed = True
+
+    # --- physics calls ------------------------------------------------------------------
+    def _check_parameters(self) -> list[str]:
+        errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
+        self._valid = not errors
+        if self._valid:
+            self._elements = Elements(self.a, self.e, self.inc, self.raan, self.argp, self.f0, self.mu)
+            self._M0 = initial_mean_anomaly(self._elements)
+        self._params_changed = False
+        self._orbit_t = None
+        return errors
+
+    def _evaluate(self) -> None:
+        """Fill self._values for the current time and inputs; on bad input keep the last
+        valid values and record why in self._input_error."""
+        if self._params_changed:
+            self._check_parameters()
+        self._dirty = False
+        if not self._valid:
+            return
+        t = self._t
+        if self._orbit_t != t:
+            st = propagate(self._elements, t, self._M0)
+            k_m = dipole_axis(self.beta_m, eta_m_at(self.eta_m0, self.omega_earth, t))
+            self._orbit = st
+            self._B_N = dipole_field(st.i_o, st.r, k_m, self.B0)
+            self._orbit_t = t
+        st, B_N = self._orbit, self._B_N
+        self._values.update(zip(_ORBIT_OUTPUTS, (*B_N, norm(B_N), *st.r_N, *st.v_N, st.f, st.r), strict=True))
+        q = (self.q1, self.q2, self.q3, self.q4)
+        w_B = (self.wx, self.wy, self.wz)
+        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        if not (math.isfinite(qn) and qn > 0.0):
+            self._reject(
+                f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
+            )
+            return
+        if not all(math.isfinite(w) for w in w_B):
+            self._reject(f"input body rates (wx, wy, wz) = {w_B} rad/s must be finite")
+            return
+        if abs(qn - 1.0) > QUAT_NORM_TOL and not self._warned_norm:
+            self._warned_norm = True
+            self.log(
+                f"input quaternion norm {qn!r} is off 1 by more than {QUAT_NORM_TOL:g}; "
+                "it is normalized (logged once)",
+                Fmi2Status.warning,
+            )
+        A = dcm((q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn))
+        if self.torque_model == 1:
+            M_B = report_torque(A, w_B, B_N, st.r, self.Q, self.d, self.h, self.B0, self.omega_earth)
+        else:
+            M_B = charge_moment_torque(
+                A,
+                w_B,
+                st.r_N,
+                st.v_N,
+                B_N,
+                self.Q,
+                self.d,
+                self.h,
+                self.omega_earth,
+                (self.cx, self.cy, self.cz),
+            )
+        values = (*M_B, *tmatvec(A, M_B), *matvec(A, B_N))
+        if not all(math.isfinite(x) for x in values):
+            self._reject(f"non-finite torque at t = {t!r} s (check Q, d, h)")
+            return
+        self._input_error = ""
+        self._values.update(zip(_ATTITUDE_OUTPUTS, values, strict=True))
+
+    def _reject(self, why: str) -> None:
+        if why != self._input_error:
+            self.log(why + "; outputs keep their last valid values", Fmi2Status.warning)
+        self._input_error = why

@@ -1,0 +1,203 @@
+"""RigidBodyAttitude: Euler's equations (5) and quaternion kinematics (6) as an FMI 2.0
+CS slave, integrated inside doStep by DOP853 with error control.
+
+The step size carries over between communication steps and is part of the FMU state, so
+a master can roll back (fmi2SetFMUstate) and redo a step bit-identically. Inputs are held
+constant over a communication step; the N-frame torque is rotated into B at every stage.
+"""
+
+import math
+
+from pythonfmu import Fmi2Slave
+from pythonfmu.enums import Fmi2Status
+
+from .. import reference as ref
+from ..attitude import angular_momentum_N, kinetic_energy, project_unit_quaternion, rigid_body_rhs
+from ..integrate import advance
+from .errors import fail
+from .variables import Var, check_range, inp, out, param, register
+
+_I = ("Ix", "Iy", "Iz")
+_Q0 = ("q1_0", "q2_0", "q3_0", "q4_0")
+_W0 = ("wx_0", "wy_0", "wz_0")
+_POS = {"min": 0.0, "open_min": True}
+
+# Registration order fixes the value references (index in this list): keep it, append only.
+VARIABLES: list[Var] = [
+    param("Ix", "kg.m2", ref.INERTIA[0], "Principal moment of inertia about body x", **_POS),
+    param("Iy", "kg.m2", ref.INERTIA[1], "Principal moment of inertia about body y", **_POS),
+    param("Iz", "kg.m2", ref.INERTIA[2], "Principal moment of inertia about body z", **_POS),
+    param("q1_0", "1", ref.Q0[0], "Initial attitude quaternion of B relative to N, vector x"),
+    param("q2_0", "1", ref.Q0[1], "Initial attitude quaternion, vector y"),
+    param("q3_0", "1", ref.Q0[2], "Initial attitude quaternion, vector z"),
+    param("q4_0", "1", ref.Q0[3], "Initial attitude quaternion, scalar part (last)"),
+    param("wx_0", "rad/s", ref.W0[0], "Initial body rate about body x"),
+    param("wy_0", "rad/s", ref.W0[1], "Initial body rate about body y"),
+    param("wz_0", "rad/s", ref.W0[2], "Initial body rate about body z"),
+    param("rtol", "1", 1e-12, "Relative tolerance of the integrator", **_POS),
+    param("atol", "1", 1e-12, "Absolute tolerance, on quaternion [1] and rates [rad/s]", **_POS),
+    param("max_step", "s", 10.0, "Largest internal integrator step", **_POS),
+    inp("Mx", "N.m", 0.0, "External torque in B, x"),
+    inp("My", "N.m", 0.0, "External torque in B, y"),
+    inp("Mz", "N.m", 0.0, "External torque in B, z"),
+    inp("MX", "N.m", 0.0, "External torque in N, X (rotated into B at every stage)"),
+    inp("MY", "N.m", 0.0, "External torque in N, Y"),
+    inp("MZ", "N.m", 0.0, "External torque in N, Z"),
+    out("q1", "1", "Attitude quaternion of B relative to N, vector x", (), _Q0),
+    out("q2", "1", "Attitude quaternion, vector y", (), _Q0),
+    out("q3", "1", "Attitude quaternion, vector z", (), _Q0),
+    out("q4", "1", "Attitude quaternion, scalar part (last)", (), _Q0),
+    out("wx", "rad/s", "Body rate about body x", (), ("wx_0",)),
+    out("wy", "rad/s", "Body rate about body y", (), ("wy_0",)),
+    out("wz", "rad/s", "Body rate about body z", (), ("wz_0",)),
+    out("HX", "N.m.s", "Angular momentum in N, X", (), (*_I, *_Q0, *_W0)),
+    out("HY", "N.m.s", "Angular momentum in N, Y", (), (*_I, *_Q0, *_W0)),
+    out("HZ", "N.m.s", "Angular momentum in N, Z", (), (*_I, *_Q0, *_W0)),
+    out("T_rot", "J", "Rotational kinetic energy", (), (*_I, *_W0)),
+    Var("n_steps", "output", "", "Accepted internal integrator steps so far", type="Integer"),
+]
+_PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
+_INPUTS = tuple(v.name for v in VARIABLES if v.causality == "input")
+_STATE_OUTPUTS = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
+
+DESCRIPTION = (
+    "Rigid-body attitude: Euler's equations and quaternion kinematics (scalar last), "
+    "integrated by an embedded Runge-Kutta 8(5,3) method with error control, as an FMI 2.0 CS unit."
+)
+DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": 100.0, "stepSize": 0.1}
+
+
+def parameter_errors(values: dict[str, float]) -> list[str]:
+    """Messages for invalid parameters, one line each (empty if all are valid)."""
+    errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
+    Ix, Iy, Iz = (values[n] for n in _I)
+    if not errors:
+        for a, b, c, na, nb, nc in (
+            (Ix, Iy, Iz, "Ix", "Iy", "Iz"),
+            (Iy, Iz, Ix, "Iy", "Iz", "Ix"),
+            (Iz, Ix, Iy, "Iz", "Ix", "Iy"),
+        ):
+            if a + b < c:
+                errors.append(
+                    f"parameters {na} = {a!r}, {nb} = {b!r}, {nc} = {c!r} kg.m2 violate the triangle "
+                    f"inequality of a rigid body (valid: {na} + {nb} >= {nc}, and cyclic)"
+                )
+    qn = math.sqrt(sum(values[n] ** 2 for n in _Q0))
+    if not (math.isfinite(qn) and qn > 0.0):
+        errors.append(
+            f"parameters (q1_0, q2_0, q3_0, q4_0) = {tuple(values[n] for n in _Q0)} have "
+            f"norm {qn!r} (valid: finite and non-zero; the quaternion is normalized)"
+        )
+    return errors
+
+
+class RigidBodyAttitude(Fmi2Slave):
+    author = "lorentz-fmu"
+    description = DESCRIPTION
+    version = "0.1.0"
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        for v in VARIABLES:
+            if v.causality != "output":
+                setattr(self, v.name, v.start)
+        self._t = 0.0
+        self._y: list[float] | None = None  # state, set when initialization ends
+        self._h = 0.0  # carried step size; 0 lets the integrator choose the first one
+        self._steps = 0
+        register(self, VARIABLES, self._getter, self._setter)
+
+    # --- FMI seam -----------------------------------------------------------------------
+    def _getter(self, name: str):
+        if name in _STATE_OUTPUTS:
+            i = _STATE_OUTPUTS.index(name)
+            return lambda: self._state()[i]
+        if name in ("HX", "HY", "HZ"):
+            i = ("HX", "HY", "HZ").index(name)
+            return lambda: self._momentum()[i]
+        if name == "T_rot":
+            return lambda: kinetic_energy(self._state()[4:], self._inertia())
+        if name == "n_steps":
+            return lambda: self._steps
+        return lambda: getattr(self, name)
+
+    def _setter(self, name: str):
+        return lambda value: setattr(self, name, value)
+
+    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
+        self._t = float(start_time)
+
+    def exit_initialization_mode(self):
+        errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
+        if errors:
+            fail(self, errors)
+        q0 = [getattr(self, n) for n in _Q0]
+        qn = math.sqrt(sum(x * x for x in q0))
+        if abs(qn - 1.0) > 1e-6:
+            self.log(f"initial quaternion norm {qn!r} is not 1; it is normalized", Fmi2Status.warning)
+        self._y = [x / qn for x in q0] + [getattr(self, n) for n in _W0]
+        self._h = 0.0
+        self._steps = 0
+
+    def do_step(self, current_time, step_size):
+        M = [getattr(self, n) for n in _INPUTS]
+        if not all(math.isfinite(m) for m in M):
+            self.log(
+                f"doStep at t = {current_time!r} s discarded: torque inputs "
+                f"{dict(zip(_INPUTS, M, strict=True))} N.m must be finite; the state is unchanged",
+                Fmi2Status.discard,
+            )
+            return False
+        rhs = rigid_body_rhs(self._inertia(), M[:3], M[3:])
+        res = advance(
+            rhs,
+            current_time,
+            self._y,
+            current_time + step_size,
+            self._h,
+            self.rtol,
+            self.atol,
+            self.max_step,
+            project_unit_quaternion,
+        )
+        if not res.ok:
+            self.log(
+                f"doStep at t = {current_time!r} s discarded: {res.message}; the state is unchanged",
+                Fmi2Status.discard,
+            )
+            return False
+        self._t, self._y, self._h = res.t, res.y, res.h
+        self._steps += res.steps
+        return True
+
+    def _get_fmu_state(self):
+        return {
+            "t": self._t,
+            "y": self._y,
+            "h": self._h,
+            "steps": self._steps,
+            "vars": {n: getattr(self, n) for n in (*_PARAMS, *_INPUTS)},
+        }
+
+    def _set_fmu_state(self, state):
+        for n, value in state["vars"].items():
+            setattr(self, n, value)
+        self._t, self._h, self._steps = state["t"], state["h"], state["steps"]
+        self._y = None if state["y"] is None else list(state["y"])
+
+    # --- helpers ------------------------------------------------------------------------
+    def _inertia(self) -> tuple[float, float, float]:
+        return (self.Ix, self.Iy, self.Iz)
+
+    def _state(self) -> list[float]:
+        if self._y is not None:
+            return self._y
+        # Before initialization ends: the (normalized) start values, for InitialUnknowns.
+        q0 = [getattr(self, n) for n in _Q0]
+        qn = math.sqrt(sum(x * x for x in q0))
+        q = [x / qn for x in q0] if math.isfinite(qn) and qn > 0.0 else [0.0, 0.0, 0.0, 1.0]
+        return q + [getattr(self, n) for n in _W0]
+
+    def _momentum(self) -> tuple[float, float, float]:
+        y = self._state()
+        return angular_momentum_N(tuple(y[:4]), tuple(y[4:]), self._inertia())

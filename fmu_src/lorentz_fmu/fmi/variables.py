@@ -1,0 +1,145 @@
+"""Declarative FMU variable tables: one list per unit drives both the pythonfmu
+registration (and so the value references, in list order) and the completed
+modelDescription (units, ranges, descriptions, dependencies).
+
+Standard library only (besides pythonfmu, which every pythonfmu FMU bundles).
+"""
+
+import math
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
+
+DEG_PER_RAD = 180.0 / math.pi
+
+# unit name -> exponents of the SI base units (FMI 2.0 BaseUnit, kg m s A K mol cd rad)
+UNITS: dict[str, dict[str, int]] = {
+    "1": {},
+    "s": {"s": 1},
+    "m": {"m": 1},
+    "m/s": {"m": 1, "s": -1},
+    "m3/s2": {"m": 3, "s": -2},
+    "rad": {"rad": 1},
+    "rad/s": {"rad": 1, "s": -1},
+    "C": {"s": 1, "A": 1},
+    "T": {"kg": 1, "s": -2, "A": -1},
+    "T.m3": {"kg": 1, "m": 3, "s": -2, "A": -1},
+    "N.m": {"kg": 1, "m": 2, "s": -2},
+    "N.m.s": {"kg": 1, "m": 2, "s": -1},
+    "J": {"kg": 1, "m": 2, "s": -2},
+    "kg.m2": {"kg": 1, "m": 2},
+}
+# unit name -> (display unit, factor) with display value = factor * value (FMI 2.0 DisplayUnit)
+DISPLAY_UNITS: dict[str, tuple[str, float]] = {
+    "rad": ("deg", DEG_PER_RAD),
+    "rad/s": ("deg/s", DEG_PER_RAD),
+}
+
+
+@dataclass(frozen=True)
+class Var:
+    """One FMU variable. ``depends`` names the inputs an output depends on at
+    communication points; ``init_depends`` the inputs and parameters it depends on in
+    Initialization Mode (FMI 2.0 ModelStructure, Outputs and InitialUnknowns)."""
+
+    name: str
+    causality: str  # "parameter", "input" or "output"
+    unit: str  # a key of UNITS; "" for Integer variables
+    description: str
+    start: float | int | None = None
+    type: str = "Real"  # "Real" or "Integer"
+    min: float | None = None
+    max: float | None = None
+    display_unit: str | None = None
+    depends: tuple[str, ...] = ()
+    init_depends: tuple[str, ...] = ()
+    open_min: bool = False  # min itself is invalid (the XML's min is inclusive by definition)
+    open_max: bool = False  # max itself is invalid
+
+
+def param(name: str, unit: str, start: float, description: str, **kw) -> Var:
+    """A fixed Real parameter; angles [rad] are displayed in deg."""
+    if unit in DISPLAY_UNITS and "display_unit" not in kw:
+        kw["display_unit"] = DISPLAY_UNITS[unit][0]
+    return Var(name, "parameter", unit, description, start, **kw)
+
+
+def inp(name: str, unit: str, start: float, description: str) -> Var:
+    """A continuous Real input."""
+    return Var(name, "input", unit, description, start)
+
+
+def out(name: str, unit: str, description: str, depends: Iterable[str], init_depends: Iterable[str]) -> Var:
+    """A continuous Real output (initial = calculated)."""
+    disp = DISPLAY_UNITS[unit][0] if unit == "rad" else None
+    return Var(
+        name,
+        "output",
+        unit,
+        description,
+        display_unit=disp,
+        depends=tuple(depends),
+        init_depends=tuple(init_depends),
+    )
+
+
+def register(
+    slave,
+    variables: list[Var],
+    getter: Callable[[str], Callable],
+    setter: Callable[[str], Callable],
+) -> None:
+    """Register ``variables`` with a pythonfmu slave in list order (value reference = index).
+
+    ``getter(name)`` and ``setter(name)`` return the accessors for one variable.
+    """
+    from pythonfmu import Integer, Real
+    from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
+
+    for v in variables:
+        kind = Real if v.type == "Real" else Integer
+        if v.causality == "output":
+            sv = kind(
+                v.name,
+                causality=Fmi2Causality.output,
+                variability=Fmi2Variability.continuous if v.type == "Real" else Fmi2Variability.discrete,
+                initial=Fmi2Initial.calculated,
+                description=v.description,
+                getter=getter(v.name),
+            )
+        else:
+            is_param = v.causality == "parameter"
+            sv = kind(
+                v.name,
+                causality=Fmi2Causality.parameter if is_param else Fmi2Causality.input,
+                variability=(
+                    Fmi2Variability.fixed
+                    if is_param
+                    else Fmi2Variability.continuous
+                    if v.type == "Real"
+                    else Fmi2Variability.discrete
+                ),
+                description=v.description,
+                getter=getter(v.name),
+                setter=setter(v.name),
+            )
+        slave.register_variable(sv)
+
+
+def range_text(v: Var) -> str:
+    """The valid range of a variable as a person reads it, e.g. '0 <= e < 1'."""
+    lo = "" if v.min is None else f"{v.min:.10g} {'<' if v.open_min else '<='} "
+    hi = "" if v.max is None else f" {'<' if v.open_max else '<='} {v.max:.10g}"
+    return f"{lo}{v.name}{hi}" if (lo or hi) else f"{v.name} finite"
+
+
+def check_range(v: Var, value: float) -> str | None:
+    """None if ``value`` is finite and within [min, max]; else one line naming the
+    parameter, its value (with unit) and the valid range."""
+    unit = f" {v.unit}" if v.unit and v.unit != "1" else ""
+    if not math.isfinite(value):
+        return f"parameter {v.name} = {value!r}{unit} is not finite (valid: {range_text(v)}{unit})"
+    below = v.min is not None and (value <= v.min if v.open_min else value < v.min)
+    above = v.max is not None and (value >= v.max if v.open_max else value > v.max)
+    if below or above:
+        return f"parameter {v.name} = {value!r}{unit} is out of range (valid: {range_text(v)}{unit})"
+    return None

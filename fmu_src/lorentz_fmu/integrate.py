@@ -1,0 +1,162 @@
+"""Embedded adaptive Runge-Kutta integration, DOP853 (order 8 with a 5(3) error estimate).
+
+A small, allocation-light implementation for short state vectors in plain Python,
+written for the FMUs: it advances from one communication point to the next, carries the
+step size over between calls and supports a projection after each accepted step (used to
+keep the attitude quaternion on the unit sphere). Standard library only.
+
+Method and error estimate: Hairer, Norsett & Wanner, Solving ODEs I, 2nd ed., II.10
+(the DOP853 error norm err = |h| e5² / sqrt(n (e5² + 0.01 e3²)), p. 254), step control
+II.4 (eq. 4.13), initial step II.4 (p. 169).
+"""
+
+import math
+from collections.abc import Callable, Sequence
+from typing import NamedTuple
+
+from .dop853_coefficients import E3, E5, A, B, C
+
+Rhs = Callable[[float, list[float]], list[float]]
+
+SAFETY = 0.9  # 1, step-size safety factor (Hairer I, II.4)
+MIN_FACTOR = 0.2  # 1, smallest step-size ratio after a rejection
+MAX_FACTOR = 6.0  # 1, largest step-size ratio (dop853.f: fac2 = 6)
+ORDER_EXPONENT = -1.0 / 8.0  # the error behaves like h^8 for the 7th-order-embedded estimate
+
+
+class StepResult(NamedTuple):
+    """Outcome of :func:`advance`."""
+
+    ok: bool  # False: step-size underflow or non-finite derivative; y, t are the last good ones
+    t: float  # s, time reached
+    y: list[float]  # state at t
+    h: float  # s, step size to carry into the next call
+    steps: int  # accepted internal steps
+    rejected: int  # rejected internal steps
+    message: str  # why ok is False ("" otherwise)
+
+
+def _rms_scaled(v: Sequence[float], y: Sequence[float], rtol: float, atol: float) -> float:
+    s = 0.0
+    for vi, yi in zip(v, y, strict=True):
+        e = vi / (atol + rtol * abs(yi))
+        s += e * e
+    return math.sqrt(s / len(v))
+
+
+def initial_step(
+    fun: Rhs, t: float, y: list[float], f0: list[float], rtol: float, atol: float, max_step: float
+) -> float:
+    """s: a first step size from the derivative's scale (Hairer I, II.4, p. 169)."""
+    d0 = _rms_scaled(y, y, rtol, atol)
+    d1 = _rms_scaled(f0, y, rtol, atol)
+    h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    h0 = min(h0, max_step)
+    y1 = [yi + h0 * fi for yi, fi in zip(y, f0, strict=True)]
+    f1 = fun(t + h0, y1)
+    d2 = _rms_scaled([a - b for a, b in zip(f1, f0, strict=True)], y, rtol, atol) / h0
+    dmax = max(d1, d2)
+    h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** (1.0 / 8.0)
+    return min(100.0 * h0, h1, max_step)
+
+
+def advance(
+    fun: Rhs,
+    t: float,
+    y: list[float],
+    t_end: float,
+    h: float,
+    rtol: float,
+    atol: float,
+    max_step: float,
+    project: Callable[[list[float]], None] | None = None,
+) -> StepResult:
+    """Integrate y' = fun(t, y) from t to t_end [s] with DOP853 and error control.
+
+    ``h`` is the carried step size (0 to choose one). ``project``, if given, is applied
+    in place to the state after each accepted step. The last step is shortened to land
+    on t_end exactly; a shortened step does not shrink the carried step size.
+    """
+    n = len(y)
+    rng = range(n)
+    y = list(y)
+    k0 = fun(t, y)
+    if not all(math.isfinite(v) for v in k0):
+        return StepResult(False, t, y, h, 0, 0, f"non-finite derivative at t = {t!r} s")
+    if h <= 0.0:
+        h = initial_step(fun, t, y, k0, rtol, atol, max_step)
+    h = min(h, max_step)
+    steps = rejected = 0
+    K: list[list[float]] = [k0] + [[0.0] * n for _ in range(12)]
+    while t < t_end:
+        remaining = t_end - t
+        # Stretch onto t_end rather than leave a sliver of a step behind.
+        clipped = h >= remaining * 0.999
+        h_try = remaining if clipped else h
+        min_step = 16.0 * abs(math.nextafter(t, math.inf) - t)
+        if h_try < min_step:
+            return StepResult(
+                False,
+                t,
+                y,
+                h,
+                steps,
+                rejected,
+                f"step size underflow (h = {h_try:.3e} s) at t = {t!r} s: the integrator "
+                f"cannot meet rtol = {rtol:g}, atol = {atol:g}",
+            )
+        for s in range(1, 12):
+            ys = y[:]
+            for j, a in A[s]:
+                ha = h_try * a
+                kj = K[j]
+                for i in rng:
+                    ys[i] += ha * kj[i]
+            K[s] = fun(t + C[s] * h_try, ys)
+        y_new = y[:]
+        for j, b in B:
+            hb = h_try * b
+            kj = K[j]
+            for i in rng:
+                y_new[i] += hb * kj[i]
+        k_new = fun(t + h_try, y_new)
+        K[12] = k_new
+        e5 = [0.0] * n
+        e3 = [0.0] * n
+        for j, c in E5:
+            kj = K[j]
+            for i in rng:
+                e5[i] += c * kj[i]
+        for j, c in E3:
+            kj = K[j]
+            for i in rng:
+                e3[i] += c * kj[i]
+        s5 = s3 = 0.0
+        for i in rng:
+            sk = atol + rtol * max(abs(y[i]), abs(y_new[i]))
+            a5 = e5[i] / sk
+            a3 = e3[i] / sk
+            s5 += a5 * a5
+            s3 += a3 * a3
+        denom = s5 + 0.01 * s3
+        err = 0.0 if denom == 0.0 else h_try * s5 / math.sqrt(denom * n)
+        if not math.isfinite(err):
+            rejected += 1
+            h = h_try * MIN_FACTOR
+            continue
+        factor = MAX_FACTOR if err == 0.0 else SAFETY * err**ORDER_EXPONENT
+        if err <= 1.0:
+            steps += 1
+            t = t_end if clipped else t + h_try
+            if project is not None:
+                project(y_new)
+                k_new = fun(t, y_new)
+            y = y_new
+            K[0] = k_new
+            if not clipped:
+                h = h_try * min(MAX_FACTOR, max(MIN_FACTOR, factor))
+            h = min(h, max_step)
+        else:
+            rejected += 1
+            h = h_try * min(1.0, max(MIN_FACTOR, factor))
+    return StepResult(True, t, y, h, steps, rejected, "")
