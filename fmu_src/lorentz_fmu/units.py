@@ -1,0 +1,183 @@
+"""Load and drive one FMI 2.0 co-simulation unit through fmpy, by variable name.
+
+A thin layer over ``fmpy.fmi2.FMU2Slave`` that keeps what the unit logs (pythonfmu
+forwards log messages only when the importer instantiates with loggingOn, so this always
+does) and reports doStep's status instead of raising, so a master can act on Discard.
+Not bundled into the FMUs' runtime path: it needs fmpy.
+"""
+
+from __future__ import annotations
+
+import shutil
+from ctypes import byref
+from dataclasses import dataclass
+from pathlib import Path
+
+from fmpy import extract, read_model_description
+from fmpy.fmi1 import FMICallException, calloc, free
+from fmpy.fmi2 import (
+    FMU2Slave,
+    fmi2CallbackAllocateMemoryTYPE,
+    fmi2CallbackFreeMemoryTYPE,
+    fmi2CallbackFunctions,
+    fmi2CallbackLoggerTYPE,
+    fmi2True,
+)
+
+STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
+OK, WARNING, DISCARD, ERROR, FATAL = range(5)
+
+
+@dataclass(frozen=True)
+class LogRecord:
+    """One message logged by a unit through the FMI logger."""
+
+    instance: str
+    status: int  # fmi2Status
+    category: str
+    message: str
+
+    def __str__(self) -> str:
+        return f"[{STATUS[self.status]}] {self.instance}: {self.message}"
+
+
+class FmuUnit:
+    """One instance of an FMI 2.0 CS unit, addressed by variable name.
+
+    >>> with FmuUnit("build/LorentzTorque.fmu", "torque") as u:  # doctest: +SKIP
+    ...     u.set({"Q": 1.0}); u.initialize(0.0)
+    ...     u.get(["Mx", "My", "Mz"])
+    """
+
+    def __init__(self, path: str | Path, instance_name: str = "unit", unzip_dir: str | Path | None = None):
+        self.path = Path(path)
+        self.instance_name = instance_name
+        self.model_description = read_model_description(str(self.path))
+        self._owns_dir = unzip_dir is None
+        self.unzip_dir = str(unzip_dir) if unzip_dir is not None else extract(str(self.path))
+        self.variables = {v.name: v for v in self.model_description.modelVariables}
+        self.messages: list[LogRecord] = []
+        self._callbacks = fmi2CallbackFunctions()
+        self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
+        self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+        self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+        try:  # fmpy's native proxy formats printf-style messages before they reach Python
+            from fmpy.logging import addLoggerProxy
+
+            addLoggerProxy(byref(self._callbacks))
+        except Exception:
+            pass
+        self.slave = FMU2Slave(
+            guid=self.model_description.guid,
+            unzipDirectory=self.unzip_dir,
+            modelIdentifier=self.model_description.coSimulation.modelIdentifier,
+            instanceName=instance_name,
+        )
+        self._instantiated = False
+        self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
+        self._instantiated = True
+        self._terminated = False
+
+    def _log(self, component, instance_name, status, category, message) -> None:
+        self.messages.append(
+            LogRecord(
+                instance_name.decode(errors="replace") if instance_name else self.instance_name,
+                int(status),
+                category.decode(errors="replace") if category else "",
+                message.decode(errors="replace") if message else "",
+            )
+        )
+
+    # --- variables --------------------------------------------------------------------
+    def variable(self, name: str):
+        """The fmpy ScalarVariable ``name`` (KeyError naming the unit if there is none)."""
+        try:
+            return self.variables[name]
+        except KeyError:
+            raise KeyError(f"{self.instance_name} ({self.path.name}) has no variable {name!r}") from None
+
+    def vr(self, name: str) -> int:
+        """The value reference of variable ``name``."""
+        return self.variable(name).valueReference
+
+    def set(self, values: dict[str, float | int | bool]) -> None:
+        """Set variables by name, grouped by type into one FMI call each."""
+        groups: dict[str, tuple[list[int], list]] = {}
+        for name, value in values.items():
+            var = self.variable(name)
+            vrs, vals = groups.setdefault(var.type, ([], []))
+            vrs.append(var.valueReference)
+            vals.append(value)
+        for vtype, (vrs, vals) in groups.items():
+            if vtype == "Real":
+                self.slave.setReal(vrs, [float(v) for v in vals])
+            elif vtype in ("Integer", "Enumeration"):
+                self.slave.setInteger(vrs, [int(v) for v in vals])
+            elif vtype == "Boolean":
+                self.slave.setBoolean(vrs, [bool(v) for v in vals])
+            else:
+                raise TypeError(f"{self.instance_name}: cannot set variables of type {vtype}")
+
+    def get(self, names: list[str]) -> list[float]:
+        """Real (or Integer) values of ``names``, in order."""
+        vrs = [self.vr(n) for n in names]
+        if all(self.variables[n].type == "Real" for n in names):
+            return list(self.slave.getReal(vrs))
+        return [
+            self.slave.getReal([vr])[0]
+            if self.variables[n].type == "Real"
+            else self.slave.getInteger([vr])[0]
+            for n, vr in zip(names, vrs, strict=True)
+        ]
+
+    # --- life cycle -------------------------------------------------------------------
+    def initialize(
+        self,
+        start_time: float = 0.0,
+        stop_time: float | None = None,
+        values: dict[str, float | int] | None = None,
+    ) -> None:
+        """setupExperiment, set ``values``, enter and exit Initialization Mode.
+
+        Raises :class:`fmpy.fmi1.FMICallException` if the unit rejects them; its logged
+        reasons are in :attr:`messages`.
+        """
+        self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
+        if values:
+            self.set(values)
+        self.slave.enterInitializationMode()
+        self.slave.exitInitializationMode()
+
+    def do_step(self, t: float, h: float) -> int:
+        """fmi2DoStep(t, h); returns the fmi2Status (Discard and Error do not raise)."""
+        try:
+            self.slave.doStep(t, h, noSetFMUStatePriorToCurrentPoint=fmi2True)
+        except FMICallException as exc:
+            return exc.status
+        return OK
+
+    def problems(self) -> list[LogRecord]:
+        """Messages logged with status Warning or worse."""
+        return [m for m in self.messages if m.status >= WARNING]
+
+    def close(self) -> None:
+        """Terminate (if still possible) and free the instance, then remove the unzipped copy."""
+        if self._instantiated:
+            try:
+                if not self._terminated:
+                    self.slave.terminate()
+            except (FMICallException, OSError):
+                pass
+            finally:
+                self._terminated = True
+            self.slave.freeInstance()
+            self._instantiated = False
+        if self._owns_dir:
+            shutil.rmtree(self.unzip_dir, ignore_errors=True)
+            self._owns_dir = False
+
+    def __enter__(self) -> FmuUnit:
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()
