@@ -21,6 +21,7 @@ Rhs = Callable[[float, list[float]], list[float]]
 SAFETY = 0.9  # 1, step-size safety factor (Hairer I, II.4)
 MIN_FACTOR = 0.2  # 1, smallest step-size ratio after a rejection
 MAX_FACTOR = 6.0  # 1, largest step-size ratio (dop853.f: fac2 = 6)
+EPS = 2.220446049250313e-16  # 1, double-precision machine epsilon
 ORDER_EXPONENT = -1.0 / 8.0  # the error behaves like h^8 for the 7th-order-embedded estimate
 
 
@@ -51,12 +52,14 @@ def initial_step(
     d0 = _rms_scaled(y, y, rtol, atol)
     d1 = _rms_scaled(f0, y, rtol, atol)
     h0 = 1e-6 if d0 < 1e-5 or d1 < 1e-5 else 0.01 * d0 / d1
+    if not 0.0 < h0 < math.inf:  # over- or underflow of the scaled norms
+        h0 = 1e-6
     h0 = min(h0, max_step)
     y1 = [yi + h0 * fi for yi, fi in zip(y, f0, strict=True)]
     f1 = fun(t + h0, y1)
     d2 = _rms_scaled([a - b for a, b in zip(f1, f0, strict=True)], y, rtol, atol) / h0
     dmax = max(d1, d2)
-    h1 = max(1e-6, h0 * 1e-3) if dmax <= 1e-15 else (0.01 / dmax) ** (1.0 / 8.0)
+    h1 = max(1e-6, h0 * 1e-3) if not dmax > 1e-15 else (0.01 / dmax) ** (1.0 / 8.0)
     return min(100.0 * h0, h1, max_step)
 
 
@@ -70,12 +73,16 @@ def advance(
     atol: float,
     max_step: float,
     project: Callable[[list[float]], None] | None = None,
+    max_steps: int = 100_000,
 ) -> StepResult:
     """Integrate y' = fun(t, y) from t to t_end [s] with DOP853 and error control.
 
     ``h`` is the carried step size (0 to choose one). ``project``, if given, is applied
     in place to the state after each accepted step. The last step is shortened to land
     on t_end exactly; a shortened step does not shrink the carried step size.
+    Fails (ok False, state at the last accepted step) on step-size underflow, a
+    step smaller than 64 ulp of the time scale max(|t|, |t_end|, t_end - t), or
+    after ``max_steps`` internal steps (accepted or rejected): never a hang.
     """
     n = len(y)
     rng = range(n)
@@ -88,13 +95,18 @@ def advance(
     h = min(h, max_step)
     steps = rejected = 0
     K: list[list[float]] = [k0] + [[0.0] * n for _ in range(12)]
+    min_step = 64.0 * EPS * max(abs(t), abs(t_end), t_end - t)
     while t < t_end:
         remaining = t_end - t
         # Stretch onto t_end rather than leave a sliver of a step behind.
         clipped = h >= remaining * 0.999
         h_try = remaining if clipped else h
-        min_step = 16.0 * abs(math.nextafter(t, math.inf) - t)
-        if h_try < min_step:
+        if h_try < min_step or steps + rejected >= max_steps:
+            why = (
+                f"step size underflow (h = {h_try:.3e} s)"
+                if h_try < min_step
+                else f"{max_steps} internal steps without reaching t = {t_end!r} s"
+            )
             return StepResult(
                 False,
                 t,
@@ -102,8 +114,7 @@ def advance(
                 h,
                 steps,
                 rejected,
-                f"step size underflow (h = {h_try:.3e} s) at t = {t!r} s: the integrator "
-                f"cannot meet rtol = {rtol:g}, atol = {atol:g}",
+                f"{why} at t = {t!r} s: the integrator cannot meet rtol = {rtol:g}, atol = {atol:g}",
             )
         for s in range(1, 12):
             ys = y[:]

@@ -167,6 +167,15 @@ class LorentzTorque(Fmi2Slave):
             fail(self, errors)
 
     def do_step(self, current_time, step_size):
+        try:
+            return self._do_step(current_time, step_size)
+        except Exception as exc:  # never take the importer down (pythonfmu: exception = fatal)
+            self.log(
+                f"doStep at t = {current_time!r} s discarded: internal error {exc!r}", Fmi2Status.discard
+            )
+            return False
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
         if self._dirty:
             self._evaluate()
         if not self._valid:

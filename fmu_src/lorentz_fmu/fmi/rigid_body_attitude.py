@@ -34,9 +34,19 @@ VARIABLES: list[Var] = [
     param("wx_0", "rad/s", ref.W0[0], "Initial body rate about body x"),
     param("wy_0", "rad/s", ref.W0[1], "Initial body rate about body y"),
     param("wz_0", "rad/s", ref.W0[2], "Initial body rate about body z"),
-    param("rtol", "1", 1e-12, "Relative tolerance of the integrator", **_POS),
+    # Below ~100 eps the error estimate is round-off (Hairer I, II.4; scipy uses the same floor).
+    param("rtol", "1", 1e-12, "Relative tolerance of the integrator, >= 1e-14", min=1e-14),
     param("atol", "1", 1e-12, "Absolute tolerance, on quaternion [1] and rates [rad/s]", **_POS),
     param("max_step", "s", 10.0, "Largest internal integrator step", **_POS),
+    Var(
+        "max_steps",
+        "parameter",
+        "",
+        "Most internal steps in one doStep before it is discarded",
+        100_000,
+        type="Integer",
+        min=1,
+    ),
     inp("Mx", "N.m", 0.0, "External torque in B, x"),
     inp("My", "N.m", 0.0, "External torque in B, y"),
     inp("Mz", "N.m", 0.0, "External torque in B, z"),
@@ -140,6 +150,15 @@ class RigidBodyAttitude(Fmi2Slave):
         self._steps = 0
 
     def do_step(self, current_time, step_size):
+        try:
+            return self._do_step(current_time, step_size)
+        except Exception as exc:  # never take the importer down (pythonfmu: exception = fatal)
+            self.log(
+                f"doStep at t = {current_time!r} s discarded: internal error {exc!r}", Fmi2Status.discard
+            )
+            return False
+
+    def _do_step(self, current_time: float, step_size: float) -> bool:
         M = [getattr(self, n) for n in _INPUTS]
         if not all(math.isfinite(m) for m in M):
             self.log(
@@ -159,6 +178,7 @@ class RigidBodyAttitude(Fmi2Slave):
             self.atol,
             self.max_step,
             project_unit_quaternion,
+            self.max_steps,
         )
         if not res.ok:
             self.log(
