@@ -6,7 +6,7 @@ Prince & Dormand, J. Comp. Appl. Math. 7 (1981) 67-75). Rows of A keep only non-
 entries, as (column, value) pairs. Standard library only: this module ships inside the FMUs.
 """
 
-N_STAGES = 12  # stages per step; a 13th evaluation at the new point is shared (FSAL)
+N_STAGES = 12  # stages per step; the error estimates use these twelve only
 
 C = (
     0.0,
