@@ -1,0 +1,59 @@
+"""The README tells the truth: its variable tables match the units, its commands are the
+ones CI runs, and the examples it shows run."""
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+from lorentz_fmu.fmi import lorentz_torque, rigid_body_attitude
+
+ROOT = Path(__file__).resolve().parents[1]
+README = (ROOT / "README.md").read_text()
+
+
+def table_rows(title: str) -> dict[str, tuple[str, str]]:
+    """name -> (causality, unit) from the README table under '#### title'."""
+    lines = README.split(f"#### {title}\n", 1)[1].strip().splitlines()
+    table = [ln for ln in lines[: next(i for i, ln in enumerate(lines) if not ln.startswith("|"))]]
+    rows = {}
+    for line in table[2:]:
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        for name in re.findall(r"`([^`]+)`", cells[0]):
+            rows[name] = (cells[1], cells[2])
+    return rows
+
+
+def test_readme_variable_tables_match_the_units():
+    for title, module in [("LorentzTorque", lorentz_torque), ("RigidBodyAttitude", rigid_body_attitude)]:
+        rows = table_rows(title)
+        assert set(rows) == {v.name for v in module.VARIABLES}, title
+        for v in module.VARIABLES:
+            assert rows[v.name] == (v.causality, v.unit or v.type), v.name
+
+
+def test_ci_runs_the_readme_test_command():
+    proc = subprocess.run(
+        ["bash", "-c", "source <(sed -n '/^cmd=/p' .ci/run); echo \"$cmd\""],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    command = proc.stdout.strip()
+    assert "pytest" in command and command in README
+
+
+def test_fmpy_example_runs(torque_fmu):
+    sys.path.insert(0, str(ROOT / "examples"))
+    try:
+        from fmpy_torque import torque_over_an_orbit
+    finally:
+        sys.path.pop(0)
+    res = torque_over_an_orbit(str(torque_fmu))
+    assert res.dtype.names[0] == "time" and len(res) == 600
+    assert np.isfinite(res["Mz"]).all() and np.abs(res["Mz"]).max() > 0
+    # |B| of a dipole at 750 km lies between B0/r³ and 2 B0/r³ (equator to pole)
+    scale = 7.943e15 / res["r"] ** 3
+    assert np.all((res["B"] >= scale * 0.999) & (res["B"] <= 2 * scale))
