@@ -1,0 +1,42 @@
+"""`lorentz-fmu build` from the command line, and what it writes."""
+
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import fmpy
+import pytest
+from lxml import etree
+
+ROOT = Path(__file__).resolve().parents[1]
+SCHEMA = Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
+
+
+def test_cli_build_writes_every_unit(tmp_path):
+    proc = subprocess.run(
+        [sys.executable, "-m", "lorentz_fmu.cli", "build", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
+
+
+@pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude"])
+def test_model_description_validates_against_the_fmi2_schema(fmu_dir, name):
+    schema = etree.XMLSchema(etree.parse(str(SCHEMA)))
+    with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
+        doc = etree.fromstring(z.read("modelDescription.xml"))
+        names = z.namelist()
+    assert schema.validate(doc), schema.error_log
+    assert f"binaries/linux64/{name}.so" in names
+    assert "resources/lorentz_fmu/torque.py" in names  # the physics ships inside
+
+
+def test_git_keeps_only_gitkeep_in_build():
+    proc = subprocess.run(["git", "ls-files", "build"], cwd=ROOT, capture_output=True, text=True)
+    if proc.returncode != 0:
+        pytest.skip("not a git checkout")
+    assert proc.stdout.split() == ["build/.gitkeep"]
