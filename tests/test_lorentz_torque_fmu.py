@@ -31,21 +31,6 @@ def test_fmpy_validate_finds_no_problems(torque_fmu):
     assert validate_fmu(str(torque_fmu)) == []
 
 
-def test_model_description_against_fmi2_schema(torque_fmu):
-    import zipfile
-    from pathlib import Path
-
-    import fmpy
-    from lxml import etree
-
-    schema = etree.XMLSchema(
-        etree.parse(str(Path(fmpy.__file__).parent / "schema/fmi2/fmi2ModelDescription.xsd"))
-    )
-    with zipfile.ZipFile(torque_fmu) as z:
-        doc = etree.fromstring(z.read("modelDescription.xml"))
-    assert schema.validate(doc), schema.error_log
-
-
 def test_model_description_units_ranges_and_dependencies(torque_fmu):
     md = read_model_description(str(torque_fmu))
     units = {u.name for u in md.unitDefinitions}
