@@ -1,10 +1,12 @@
-"""The `lorentz-fmu` command."""
+"""The `lorentz-fmu` command: build the units, run a scenario."""
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from collections.abc import Sequence
+from pathlib import Path
 
 
 def _cmd_build(args: argparse.Namespace) -> int:
@@ -15,6 +17,96 @@ def _cmd_build(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Progress:
+    """A progress bar on stderr, shown only once a run has taken more than a second."""
+
+    def __init__(self, label: str):
+        self.label, self.start, self.last, self.shown = label, time.perf_counter(), 0.0, False
+        self.tty = sys.stderr.isatty()
+
+    def __call__(self, k: int, n: int) -> None:
+        now = time.perf_counter()
+        if now - self.start < 1.0 or (now - self.last < (0.2 if self.tty else 5.0) and k < n):
+            return
+        self.last, self.shown = now, True
+        frac = k / n
+        bar = "#" * int(30 * frac)
+        eta = (now - self.start) * (1 - frac) / max(frac, 1e-9)
+        line = f"{self.label} [{bar:<30}] {100 * frac:5.1f}% {k}/{n} steps, {eta:.0f} s left"
+        print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        if self.shown and self.tty:
+            print(file=sys.stderr)
+
+
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from fmpy.util import write_csv
+
+    from . import scenario as scn
+    from .build import MODEL_IDENTIFIERS_BUILT, build_all
+    from .cosim import CoSimulationError, simulate
+    from .plot import plot_columns, plot_coupled
+
+    sc = scn.load(args.scenario, build_dir=args.build_dir)
+    scn.apply_overrides(sc, args.stop, args.step, args.set)
+    build_dir = Path(args.build_dir).resolve()
+    needed = [
+        p
+        for p in sc.units.values()
+        if Path(p).resolve().parent == build_dir
+        and Path(p).stem in MODEL_IDENTIFIERS_BUILT
+        and not Path(p).is_file()
+    ]
+    if needed:
+        print(f"building the units into {args.build_dir}/", file=sys.stderr)
+        build_all(args.build_dir)
+    kinds = {n: Path(p).stem for n, p in sc.units.items()}
+    torque = next((n for n, k in kinds.items() if k == "LorentzTorque"), None)
+    attitude = next((n for n, k in kinds.items() if k == "RigidBodyAttitude"), None)
+    if not sc.outputs:
+        sc.outputs = list(dict.fromkeys(c.source for c in sc.connections))
+    if args.plot:
+        if torque is None or attitude is None:
+            raise scn.ScenarioError(
+                "--plot draws a LorentzTorque-RigidBodyAttitude pair; this scenario has none"
+            )
+        sc.outputs += [c for c in plot_columns(torque, attitude) if c not in sc.outputs]
+    scn.validate(sc)
+    out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}.csv")
+    progress = _Progress(Path(args.scenario).stem)
+    started = time.perf_counter()
+    try:
+        result = simulate(progress=progress, **sc.run_kwargs())
+    except CoSimulationError as exc:
+        progress.close()
+        write_csv(str(out), exc.result)
+        print(f"lorentz-fmu simulate: {exc}", file=sys.stderr)
+        print(
+            f"lorentz-fmu simulate: the {len(exc.result)} rows recorded before the failure are in {out}",
+            file=sys.stderr,
+        )
+        return 1
+    progress.close()
+    elapsed = time.perf_counter() - started
+    write_csv(str(out), result)
+    n = len(result) - 1
+    print(
+        f"{n} steps of {sc.step:g} s to t = {result['time'][-1]:g} s in {elapsed:.1f} s "
+        f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}; wrote {out}"
+    )
+    if args.plot:
+        plot_coupled(
+            result,
+            args.plot,
+            torque,
+            attitude,
+            title=f"{Path(args.scenario).stem}: step {sc.step:g} s, {sc.frame}-frame torque",
+        )
+        print(f"wrote {args.plot}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `lorentz-fmu` console script; returns the exit code."""
     parser = argparse.ArgumentParser(prog="lorentz-fmu", description=__doc__)
@@ -22,11 +114,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_build = sub.add_parser("build", help="build every FMU (default into ./build)")
     p_build.add_argument("--out", default="build", help="output folder (default: build)")
     p_build.set_defaults(func=_cmd_build)
+    p_sim = sub.add_parser("simulate", help="run a scenario (TOML) by fmpy-driven co-simulation")
+    p_sim.add_argument("scenario", help="scenario file, e.g. examples/reference_spinner.toml")
+    p_sim.add_argument("--stop", type=float, help="stop time [s] (overrides the file)")
+    p_sim.add_argument("--step", type=float, help="communication step [s] (overrides the file)")
+    p_sim.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="UNIT.NAME=VALUE",
+        help="set a parameter, e.g. --set torque.Q=1.0 (repeatable)",
+    )
+    p_sim.add_argument("--out", help="CSV file to write (default: <scenario>.csv)")
+    p_sim.add_argument("--plot", metavar="PNG", help="also write a figure of the run")
+    p_sim.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
+    p_sim.set_defaults(func=_cmd_simulate)
     args = parser.parse_args(argv)
     try:
         return args.func(args)
-    except (ValueError, OSError) as exc:
-        print(f"lorentz-fmu {args.command}: error: {exc}", file=sys.stderr)
+    except (ValueError, OSError, KeyError) as exc:
+        msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+        print(f"lorentz-fmu {args.command}: error: {msg}", file=sys.stderr)
         return 2
 
 

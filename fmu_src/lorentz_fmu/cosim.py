@@ -1,0 +1,263 @@
+"""A fixed-step co-simulation master for FMI 2.0 CS units, on fmpy's FMU2Slave.
+
+    units = {"attitude": "build/RigidBodyAttitude.fmu", "torque": "build/LorentzTorque.fmu"}
+    result = simulate(units, coupling("equatorial"), stop=300.0, step=0.1,
+                      parameters={"torque": {"Q": 1.0}}, outputs=["attitude.wz", "torque.MX"])
+
+- Initialization: every unit enters Initialization Mode, then the connections are
+  propagated (as often as there are units, which settles any acyclic chain of direct
+  feedthrough) so that every input sees its source's initial output before the first
+  step. Unlike fmpy's ``simulate_ssp``, no input starts at zero.
+- Stepping: Gauss-Seidel in the order of ``units`` (default: each unit takes its inputs from
+  the newest outputs, then steps) or Jacobi (all inputs from the outputs at t).
+- Results: a structured numpy array, ``time`` first, then ``instance.variable`` columns,
+  which ``fmpy.util.write_csv`` and ``fmpy.util.plot_result`` accept.
+- Failure: a unit's Discard, Error or Fatal stops the run with :class:`CoSimulationError`,
+  naming the unit, the time and the unit's logged reason; it carries the rows so far.
+  Every unit is terminated and freed, whatever happens.
+
+The exchange uses preallocated ctypes arrays: a connection group's values go from the
+source's fmi2GetReal to the target's fmi2SetReal through one buffer.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import math
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from fmpy.fmi1 import FMICallException
+from fmpy.fmi2 import fmi2True
+
+from .units import STATUS, FmuUnit
+
+STATE_OUTPUTS = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
+FRAMES = {"equatorial": ("MX", "MY", "MZ"), "body": ("Mx", "My", "Mz")}
+ALGORITHMS = ("gauss-seidel", "jacobi")
+
+
+@dataclass(frozen=True)
+class Connection:
+    """An output of one unit feeding an input of another, as "instance.variable"."""
+
+    source: str
+    target: str
+
+    @staticmethod
+    def split(ref: str) -> tuple[str, str]:
+        unit, sep, var = ref.partition(".")
+        if not sep or not unit or not var:
+            raise ValueError(f"{ref!r} is not of the form instance.variable")
+        return unit, var
+
+
+def coupling(
+    frame: str = "equatorial", torque: str = "torque", attitude: str = "attitude"
+) -> list[Connection]:
+    """The connections of the LorentzTorque-RigidBodyAttitude pair.
+
+    The attitude's quaternion and body rates feed the torque unit; its torque goes back in
+    N components (``frame="equatorial"``, rotated into B inside the attitude unit at every
+    integrator stage) or in B components (``frame="body"``, held fixed in B over a step).
+    For a spinner the N-frame torque varies far more slowly, so holding it over a
+    communication step costs less accuracy (MODEL.md: about five times).
+    """
+    if frame not in FRAMES:
+        raise ValueError(f"frame = {frame!r} is not one of {sorted(FRAMES)}")
+    links = [Connection(f"{attitude}.{v}", f"{torque}.{v}") for v in STATE_OUTPUTS]
+    links += [Connection(f"{torque}.{v}", f"{attitude}.{v}") for v in FRAMES[frame]]
+    return links
+
+
+class CoSimulationError(RuntimeError):
+    """A unit failed. ``result`` holds the rows recorded before the failure."""
+
+    def __init__(self, message: str, result: np.ndarray):
+        super().__init__(message)
+        self.result = result
+
+
+class _Group:
+    """The Real connections from one source unit into one target unit."""
+
+    def __init__(self, source: FmuUnit, target: FmuUnit, pairs: list[tuple[str, str]]):
+        n = len(pairs)
+        self.source, self.target, self.n = source, target, n
+        self.src_vr = (ctypes.c_uint * n)(*[source.vr(s) for s, _ in pairs])
+        self.dst_vr = (ctypes.c_uint * n)(*[target.vr(t) for _, t in pairs])
+        self.buf = (ctypes.c_double * n)()
+
+    def transfer(self) -> None:
+        s, t = self.source.slave, self.target.slave
+        s.fmi2GetReal(s.component, self.src_vr, self.n, self.buf)
+        t.fmi2SetReal(t.component, self.dst_vr, self.n, self.buf)
+
+
+class _Recorder:
+    """Outputs of one unit copied into columns of the result at each sample."""
+
+    def __init__(self, unit: FmuUnit, names: list[str], columns: list[int]):
+        n = len(names)
+        self.unit, self.n, self.columns = unit, n, np.array(columns)
+        self.vr = (ctypes.c_uint * n)(*[unit.vr(v) for v in names])
+        self.buf = (ctypes.c_double * n)()
+        self.view = np.frombuffer(self.buf, dtype=np.float64)
+
+    def sample(self, row: np.ndarray) -> None:
+        s = self.unit.slave
+        s.fmi2GetReal(s.component, self.vr, self.n, self.buf)
+        row[self.columns] = self.view
+
+
+def _reason(unit: FmuUnit) -> str:
+    bad = [m.message for m in unit.messages if m.status >= 2]
+    return bad[-1] if bad else "no message logged"
+
+
+def simulate(
+    units: Mapping[str, str | Path],
+    connections: Sequence[Connection],
+    stop: float,
+    step: float,
+    parameters: Mapping[str, Mapping[str, float | int]] | None = None,
+    outputs: Sequence[str] | None = None,
+    start: float = 0.0,
+    algorithm: str = "gauss-seidel",
+    progress: Callable[[int, int], None] | None = None,
+) -> np.ndarray:
+    """Run the units from ``start`` to ``stop`` [s] with communication step ``step`` [s].
+
+    ``units`` maps instance names to FMU files, in Gauss-Seidel order. ``outputs`` lists
+    "instance.variable" columns to record (default: every connected source). ``progress``
+    is called as progress(k, n) after step k of n.
+    """
+    if algorithm not in ALGORITHMS:
+        raise ValueError(f"algorithm = {algorithm!r} is not one of {ALGORITHMS}")
+    if not (math.isfinite(step) and step > 0.0):
+        raise ValueError(f"step = {step!r} s must be positive and finite")
+    if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
+        raise ValueError(f"stop = {stop!r} s must be finite and after start = {start!r} s")
+    parameters = parameters or {}
+    for name in parameters:
+        if name not in units:
+            raise ValueError(f"parameters given for unknown unit {name!r} (units: {sorted(units)})")
+    outputs = list(outputs) if outputs is not None else list(dict.fromkeys(c.source for c in connections))
+    n_steps = max(1, math.ceil((stop - start) / step - 1e-9))
+    dtype = [("time", np.float64)] + [(o, np.float64) for o in outputs]
+    data = np.zeros((n_steps + 1, len(outputs) + 1))
+    done = 0  # rows recorded
+
+    def result() -> np.ndarray:
+        out = np.zeros(done, dtype=dtype)
+        for i, (name, _) in enumerate(dtype):
+            out[name] = data[:done, i]
+        return out
+
+    opened: dict[str, FmuUnit] = {}
+    try:
+        for name, path in units.items():
+            opened[name] = FmuUnit(path, name)
+        groups = _groups(opened, connections)
+        into = {name: [g for g in groups if g.target is u] for name, u in opened.items()}
+        recorders = _recorders(opened, outputs)
+        order = list(opened.values())
+        phase = "initialization"
+        t = start
+        try:
+            for u in order:
+                u.slave.setupExperiment(startTime=start, stopTime=stop)
+                u.set(dict(parameters.get(u.instance_name, {})))
+                u.slave.enterInitializationMode()
+            for _ in order:
+                for g in groups:
+                    g.transfer()
+            for u in order:
+                u.slave.exitInitializationMode()
+        except FMICallException as exc:
+            bad = next((u for u in order if any(m.status >= 3 for m in u.messages)), order[0])
+            raise CoSimulationError(
+                f"{bad.instance_name} failed in {phase} at t = {t!r} s: {_reason(bad)} ({exc})", result()
+            ) from None
+        for g in groups:  # outputs may change when initialization ends
+            g.transfer()
+        row = data[0]
+        row[0] = t
+        for r in recorders:
+            r.sample(row)
+        done = 1
+        gauss_seidel = algorithm == "gauss-seidel"
+        for k in range(n_steps):
+            t = start + k * step
+            h = min(step, stop - t) if k == n_steps - 1 else step
+            if not gauss_seidel:
+                for g in groups:
+                    g.transfer()
+            for u in order:
+                if gauss_seidel:
+                    for g in into[u.instance_name]:
+                        g.transfer()
+                try:
+                    u.slave.fmi2DoStep(u.slave.component, t, h, fmi2True)
+                except FMICallException as exc:
+                    raise CoSimulationError(
+                        f"{u.instance_name} returned {STATUS[exc.status]} from doStep at t = {t!r} s: "
+                        f"{_reason(u)}",
+                        result(),
+                    ) from None
+            row = data[done]
+            row[0] = t + h if k == n_steps - 1 else start + (k + 1) * step
+            for r in recorders:
+                r.sample(row)
+            done += 1
+            if progress is not None:
+                progress(k + 1, n_steps)
+        return result()
+    finally:
+        for u in opened.values():
+            u.close()
+
+
+def _groups(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> list[_Group]:
+    pairs: dict[tuple[str, str], list[tuple[str, str]]] = {}
+    seen_targets: set[str] = set()
+    for c in connections:
+        su, sv = Connection.split(c.source)
+        tu, tv = Connection.split(c.target)
+        for unit, var, role in ((su, sv, "source"), (tu, tv, "target")):
+            if unit not in opened:
+                raise ValueError(
+                    f"connection {c.source} -> {c.target}: unknown unit {unit!r} (units: {sorted(opened)})"
+                )
+            v = opened[unit].variable(var)
+            if v.type != "Real":
+                raise ValueError(
+                    f"connection {c.source} -> {c.target}: {unit}.{var} is {v.type}; "
+                    "only Real connections are supported"
+                )
+            want = "output" if role == "source" else "input"
+            if v.causality != want:
+                raise ValueError(
+                    f"connection {c.source} -> {c.target}: {unit}.{var} is an {v.causality}, not an {want}"
+                )
+        if c.target in seen_targets:
+            raise ValueError(f"input {c.target} is connected twice")
+        seen_targets.add(c.target)
+        pairs.setdefault((su, tu), []).append((sv, tv))
+    return [_Group(opened[s], opened[t], p) for (s, t), p in pairs.items()]
+
+
+def _recorders(opened: Mapping[str, FmuUnit], outputs: Sequence[str]) -> list[_Recorder]:
+    per_unit: dict[str, tuple[list[str], list[int]]] = {}
+    for col, ref in enumerate(outputs, start=1):
+        unit, var = Connection.split(ref)
+        if unit not in opened:
+            raise ValueError(f"output {ref}: unknown unit {unit!r} (units: {sorted(opened)})")
+        if opened[unit].variable(var).type != "Real":
+            raise ValueError(f"output {ref} is not a Real variable")
+        names, cols = per_unit.setdefault(unit, ([], []))
+        names.append(var)
+        cols.append(col)
+    return [_Recorder(opened[u], names, cols) for u, (names, cols) in per_unit.items()]

@@ -1,0 +1,188 @@
+"""Scenario files (TOML): the units as named instances, their parameters, the coupling,
+the communication step, the stop time and the recorded outputs.
+
+Everything is checked against the units' modelDescriptions before anything runs; a
+problem raises :class:`ScenarioError` with one message that says what and where.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from fmpy import read_model_description
+
+from .cosim import ALGORITHMS, FRAMES, Connection, coupling
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+
+MODEL_IDENTIFIERS = ("LorentzTorque", "RigidBodyAttitude")
+
+
+class ScenarioError(ValueError):
+    """A scenario that cannot run, with the reason."""
+
+
+@dataclass
+class Scenario:
+    """A coupled run, ready for :func:`lorentz_fmu.cosim.simulate`."""
+
+    units: dict[str, Path]  # instance -> FMU file, in Gauss-Seidel order
+    parameters: dict[str, dict[str, float | int]]
+    connections: list[Connection]
+    start: float = 0.0
+    stop: float = 10.0
+    step: float = 0.1
+    frame: str = "equatorial"
+    algorithm: str = "gauss-seidel"
+    outputs: list[str] = field(default_factory=list)
+    source: Path | None = None
+
+    def run_kwargs(self) -> dict:
+        """Keyword arguments for :func:`lorentz_fmu.cosim.simulate`."""
+        return {
+            "units": self.units,
+            "connections": self.connections,
+            "stop": self.stop,
+            "step": self.step,
+            "parameters": self.parameters,
+            "outputs": self.outputs,
+            "start": self.start,
+            "algorithm": self.algorithm,
+        }
+
+
+def _number(where: str, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ScenarioError(f"{where} = {value!r} must be a number")
+    return float(value)
+
+
+def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
+    """Read a TOML scenario. ``fmu = "LorentzTorque"`` names a unit built into build_dir;
+    a value ending in .fmu is a file, relative to the scenario's folder."""
+    path = Path(path)
+    try:
+        doc = tomllib.loads(path.read_text())
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+    sim = doc.get("simulation", {})
+    units_doc = doc.get("units")
+    if not isinstance(units_doc, dict) or not units_doc:
+        raise ScenarioError(f"{path}: a [units.<name>] table per unit is required")
+    units, parameters = {}, {}
+    for name, spec in units_doc.items():
+        if not isinstance(spec, dict) or "fmu" not in spec:
+            raise ScenarioError(
+                f'{path}: [units.{name}] needs fmu = "LorentzTorque", "RigidBodyAttitude" or a .fmu path'
+            )
+        fmu = str(spec["fmu"])
+        units[name] = (path.parent / fmu) if fmu.endswith(".fmu") else Path(build_dir) / f"{fmu}.fmu"
+        parameters[name] = dict(spec.get("parameters", {}))
+    frame = sim.get("frame", "equatorial")
+    if "connections" in doc:
+        connections = [Connection(str(c.get("from")), str(c.get("to"))) for c in doc["connections"]]
+    else:
+        kinds = {n: Path(p).stem for n, p in units.items()}
+        torque = [n for n, k in kinds.items() if k == "LorentzTorque"]
+        attitude = [n for n, k in kinds.items() if k == "RigidBodyAttitude"]
+        if len(torque) != 1 or len(attitude) != 1:
+            raise ScenarioError(
+                f"{path}: without [[connections]], the scenario needs one LorentzTorque "
+                "and one RigidBodyAttitude unit"
+            )
+        if frame not in FRAMES:
+            raise ScenarioError(f"simulation.frame = {frame!r} must be one of {sorted(FRAMES)}")
+        connections = coupling(frame, torque[0], attitude[0])
+    return Scenario(
+        units=units,
+        parameters=parameters,
+        connections=connections,
+        start=_number("simulation.start", sim.get("start", 0.0)),
+        stop=_number("simulation.stop", sim.get("stop", 10.0)),
+        step=_number("simulation.step", sim.get("step", 0.1)),
+        frame=frame,
+        algorithm=sim.get("algorithm", "gauss-seidel"),
+        outputs=list(sim.get("outputs", [])),
+        source=path,
+    )
+
+
+def parse_set(text: str) -> tuple[str, str, float | int]:
+    """'unit.name=value' -> (unit, name, number)."""
+    target, sep, value = text.partition("=")
+    unit, dot, name = target.strip().partition(".")
+    if not sep or not dot or not unit or not name:
+        raise ScenarioError(f"--set {text!r}: expected unit.name=value")
+    try:
+        number: float | int = int(value) if value.strip().lstrip("+-").isdigit() else float(value)
+    except ValueError:
+        raise ScenarioError(f"--set {text!r}: {value!r} is not a number") from None
+    return unit, name, number
+
+
+def apply_overrides(
+    sc: Scenario, stop: float | None = None, step: float | None = None, sets: list[str] | None = None
+) -> Scenario:
+    """The command line's --stop, --step and --set, on top of the file."""
+    if stop is not None:
+        sc.stop = stop
+    if step is not None:
+        sc.step = step
+    for text in sets or []:
+        unit, name, value = parse_set(text)
+        if unit not in sc.units:
+            raise ScenarioError(f"--set {text!r}: unknown unit {unit!r} (units: {', '.join(sc.units)})")
+        sc.parameters[unit][name] = value
+    return sc
+
+
+def validate(sc: Scenario) -> None:
+    """Check the scenario against the units' modelDescriptions (the FMUs must exist)."""
+    where = f"{sc.source}: " if sc.source else ""
+    if not (math.isfinite(sc.step) and sc.step > 0):
+        raise ScenarioError(f"{where}step = {sc.step!r} s must be positive")
+    if not (math.isfinite(sc.stop) and sc.stop > sc.start):
+        raise ScenarioError(f"{where}stop = {sc.stop!r} s must be after start = {sc.start!r} s")
+    if sc.algorithm not in ALGORITHMS:
+        raise ScenarioError(
+            f"{where}simulation.algorithm = {sc.algorithm!r} must be one of {list(ALGORITHMS)}"
+        )
+    variables = {}
+    for name, fmu in sc.units.items():
+        if not Path(fmu).is_file():
+            raise ScenarioError(f"{where}unit {name!r}: no FMU at {fmu} (run `lorentz-fmu build`)")
+        variables[name] = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+
+    def lookup(ref: str, what: str):
+        unit, dot, var = ref.partition(".")
+        if not dot or unit not in variables:
+            raise ScenarioError(
+                f"{where}{what} {ref!r}: unknown unit {unit!r} (units: {', '.join(variables)})"
+            )
+        if var not in variables[unit]:
+            raise ScenarioError(f"{where}{what} {ref!r}: unit {unit!r} has no variable {var!r}")
+        return variables[unit][var]
+
+    for unit, values in sc.parameters.items():
+        for name, value in values.items():
+            v = lookup(f"{unit}.{name}", "parameter")
+            if v.causality != "parameter":
+                raise ScenarioError(f"{where}{unit}.{name} is an {v.causality}, not a parameter")
+            if v.type == "Integer" and (isinstance(value, bool) or not isinstance(value, int)):
+                raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be an integer")
+            if v.type == "Real" and (isinstance(value, bool) or not isinstance(value, (int, float))):
+                raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be a number")
+    for c in sc.connections:
+        lookup(c.source, "connection source")
+        lookup(c.target, "connection target")
+    for ref in sc.outputs:
+        if lookup(ref, "output").type != "Real":
+            raise ScenarioError(f"{where}output {ref!r} must be a Real variable")
