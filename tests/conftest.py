@@ -22,3 +22,19 @@ def torque_fmu(fmu_dir) -> Path:
 @pytest.fixture(scope="session")
 def attitude_fmu(fmu_dir) -> Path:
     return fmu_dir / "RigidBodyAttitude.fmu"
+
+
+@pytest.fixture(scope="session")
+def examples():
+    """The examples/ scripts as modules (each example is a function a test calls)."""
+    import importlib
+    import sys
+    from types import SimpleNamespace
+
+    root = Path(__file__).resolve().parents[1] / "examples"
+    sys.path.insert(0, str(root))
+    try:
+        names = ["convergence", "charge_sweep", "torque_models", "reference_spinner", "fmpy_torque"]
+        return SimpleNamespace(**{n: importlib.import_module(n) for n in names})
+    finally:
+        sys.path.remove(str(root))

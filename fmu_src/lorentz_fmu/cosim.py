@@ -113,8 +113,10 @@ class _Recorder:
 
 
 def _reason(unit: FmuUnit) -> str:
-    bad = [m.message for m in unit.messages if m.status >= 2]
-    return bad[-1] if bad else "no message logged"
+    """What the unit logged with status Discard or Error (its own words), else Fatal."""
+    own = [m.message for m in unit.messages if m.status in (2, 3)]
+    fatal = [m.message for m in unit.messages if m.status == 4]
+    return "; ".join(own) if own else fatal[-1] if fatal else "no message logged"
 
 
 def simulate(

@@ -9,7 +9,6 @@ Not bundled into the FMUs' runtime path: it needs fmpy.
 from __future__ import annotations
 
 import shutil
-from ctypes import byref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -61,12 +60,10 @@ class FmuUnit:
         self._callbacks.logger = fmi2CallbackLoggerTYPE(self._log)
         self._callbacks.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
         self._callbacks.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
-        try:  # fmpy's native proxy formats printf-style messages before they reach Python
-            from fmpy.logging import addLoggerProxy
-
-            addLoggerProxy(byref(self._callbacks))
-        except Exception:
-            pass
+        # No fmpy.logging.addLoggerProxy here: that proxy keeps one global Python logger, so a
+        # second instance would take the first one's messages (and fmpy's own). pythonfmu
+        # passes each message as a literal string; another FMU's printf arguments would show
+        # unformatted, which loses nothing but the substitution.
         self.slave = FMU2Slave(
             guid=self.model_description.guid,
             unzipDirectory=self.unzip_dir,

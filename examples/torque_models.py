@@ -1,0 +1,63 @@
+"""The report's torque model (50)-(52) against the first-principles charge-moment model,
+centred and with the charge centre 1 cm off the spin axis, on the reference spinner.
+
+A charge of 1 C, far above a real satellite's 1e-7 to 1e-6 C, makes the effects visible.
+
+    python examples/torque_models.py [--stop 600]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+from lorentz_fmu.build import build_all
+from lorentz_fmu.cosim import coupling, simulate
+
+MODELS = {  # name -> LorentzTorque parameters
+    "report (50)-(52)": {"torque_model": 1},
+    "charge-moment, centred": {"torque_model": 2},
+    "charge-moment, 1 cm offset in x": {"torque_model": 2, "cx": 0.01},
+}
+COLUMNS = ["torque.Mx", "torque.My", "torque.Mz", "attitude.wz", "attitude.HX", "attitude.HY", "attitude.HZ"]
+
+
+def compare_torque_models(
+    stop: float = 600.0, step: float = 0.1, charge: float = 1.0, build_dir: str | Path = "build"
+) -> dict[str, dict[str, float]]:
+    """Per model: RMS torque magnitude [N.m], spin-rate change [rad/s], drift of H's direction [deg]."""
+    if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
+        build_all(build_dir)
+    units = {
+        "attitude": Path(build_dir) / "RigidBodyAttitude.fmu",
+        "torque": Path(build_dir) / "LorentzTorque.fmu",
+    }
+    table = {}
+    for name, params in MODELS.items():
+        res = simulate(
+            units,
+            coupling("equatorial"),
+            stop=stop,
+            step=step,
+            parameters={"torque": {"Q": charge, **params}},
+            outputs=COLUMNS,
+        )
+        M = np.column_stack([res[c] for c in COLUMNS[:3]])
+        H = np.column_stack([res[c] for c in COLUMNS[4:]])
+        cos = H[-1] @ H[0] / (np.linalg.norm(H[-1]) * np.linalg.norm(H[0]))
+        table[name] = {
+            "rms_torque": float(np.sqrt((M**2).sum(axis=1).mean())),
+            "delta_wz": float(res["attitude.wz"][-1] - res["attitude.wz"][0]),
+            "H_drift_deg": float(np.degrees(np.arccos(min(1.0, cos)))),
+        }
+    return table
+
+
+if __name__ == "__main__":
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--stop", type=float, default=600.0)
+    args = ap.parse_args()
+    print(f"{'model':34s} {'RMS |M| [N.m]':>14s} {'delta wz [rad/s]':>17s} {'H drift [deg]':>14s}")
+    for name, row in compare_torque_models(args.stop).items():
+        print(f"{name:34s} {row['rms_torque']:14.3e} {row['delta_wz']:17.3e} {row['H_drift_deg']:14.3e}")
