@@ -91,9 +91,9 @@ class _Group:
         self.buf = (ctypes.c_double * n)()
 
     def transfer(self) -> None:
-        s, t = self.source.slave, self.target.slave
-        s.fmi2GetReal(s.component, self.src_vr, self.n, self.buf)
-        t.fmi2SetReal(t.component, self.dst_vr, self.n, self.buf)
+        s, t = self.source, self.target
+        _check(s, "fmi2GetReal", s.get_real(s.component, self.src_vr, self.n, self.buf))
+        _check(t, "fmi2SetReal", t.set_real(t.component, self.dst_vr, self.n, self.buf))
 
 
 class _Recorder:
@@ -107,9 +107,14 @@ class _Recorder:
         self.view = np.frombuffer(self.buf, dtype=np.float64)
 
     def sample(self, row: np.ndarray) -> None:
-        s = self.unit.slave
-        s.fmi2GetReal(s.component, self.vr, self.n, self.buf)
+        u = self.unit
+        _check(u, "fmi2GetReal", u.get_real(u.component, self.vr, self.n, self.buf))
         row[self.columns] = self.view
+
+
+def _check(unit: FmuUnit, function: str, status: int) -> None:
+    if status > 1:  # worse than fmi2Warning
+        raise FMICallException(function, status)
 
 
 def _reason(unit: FmuUnit) -> str:
@@ -201,14 +206,13 @@ def simulate(
                 if gauss_seidel:
                     for g in into[u.instance_name]:
                         g.transfer()
-                try:
-                    u.slave.fmi2DoStep(u.slave.component, t, h, fmi2True)
-                except FMICallException as exc:
+                status = u.do_step_raw(u.component, t, h, fmi2True)
+                if status > 1:
                     raise CoSimulationError(
-                        f"{u.instance_name} returned {STATUS[exc.status]} from doStep at t = {t!r} s: "
+                        f"{u.instance_name} returned {STATUS[status]} from doStep at t = {t!r} s: "
                         f"{_reason(u)}",
                         result(),
-                    ) from None
+                    )
             row = data[done]
             row[0] = t + h if k == n_steps - 1 else start + (k + 1) * step
             for r in recorders:

@@ -14,14 +14,13 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
+from .build import MODEL_IDENTIFIERS_BUILT as MODEL_IDENTIFIERS
 from .cosim import ALGORITHMS, FRAMES, Connection, coupling
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
-
-MODEL_IDENTIFIERS = ("LorentzTorque", "RigidBodyAttitude")
 
 
 class ScenarioError(ValueError):
@@ -84,6 +83,11 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
                 f'{path}: [units.{name}] needs fmu = "LorentzTorque", "RigidBodyAttitude" or a .fmu path'
             )
         fmu = str(spec["fmu"])
+        if not fmu.endswith(".fmu") and fmu not in MODEL_IDENTIFIERS:
+            raise ScenarioError(
+                f"{path}: [units.{name}] fmu = {fmu!r} is neither a unit this project builds "
+                f"({', '.join(MODEL_IDENTIFIERS)}) nor a .fmu file"
+            )
         units[name] = (path.parent / fmu) if fmu.endswith(".fmu") else Path(build_dir) / f"{fmu}.fmu"
         parameters[name] = dict(spec.get("parameters", {}))
     frame = sim.get("frame", "equatorial")

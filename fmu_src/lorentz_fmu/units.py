@@ -73,6 +73,12 @@ class FmuUnit:
         self._instantiated = False
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self._instantiated = True
+        # The raw FMI functions (ctypes, argument types set by fmpy), for masters' hot loops:
+        # they return the fmi2Status instead of raising.
+        self.component = self.slave.component
+        self.get_real = self.slave.dll.fmi2GetReal
+        self.set_real = self.slave.dll.fmi2SetReal
+        self.do_step_raw = self.slave.dll.fmi2DoStep
         self._terminated = False
 
     def _log(self, component, instance_name, status, category, message) -> None:

@@ -176,19 +176,19 @@ class LorentzTorque(Fmi2Slave):
             return False
 
     def _do_step(self, current_time: float, step_size: float) -> bool:
-        if self._dirty:
-            self._evaluate()
+        # Only the inputs' validity matters here; the outputs are evaluated when read.
+        if self._params_changed:
+            self._check_parameters()
         if not self._valid:
             self.log(
                 "doStep with invalid parameters: " + "; ".join(self._check_parameters()),
                 Fmi2Status.discard,
             )
             return False
-        if self._input_error:
-            self.log(
-                f"doStep at t = {current_time!r} s discarded: {self._input_error}",
-                Fmi2Status.discard,
-            )
+        # (an evaluation of the current inputs may also have found a non-finite torque)
+        why = self._input_problem() or ("" if self._dirty else self._input_error)
+        if why:
+            self.log(f"doStep at t = {current_time!r} s discarded: {why}", Fmi2Status.discard)
             return False
         self._t = current_time + step_size
         self._dirty = True
@@ -236,17 +236,13 @@ class LorentzTorque(Fmi2Slave):
             self._orbit_t = t
         st, B_N = self._orbit, self._B_N
         self._values.update(zip(_ORBIT_OUTPUTS, (*B_N, norm(B_N), *st.r_N, *st.v_N, st.f, st.r), strict=True))
+        why = self._input_problem()
+        if why:
+            self._reject(why)
+            return
         q = (self.q1, self.q2, self.q3, self.q4)
         w_B = (self.wx, self.wy, self.wz)
         qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        if not (math.isfinite(qn) and qn > 0.0):
-            self._reject(
-                f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
-            )
-            return
-        if not all(math.isfinite(w) for w in w_B):
-            self._reject(f"input body rates (wx, wy, wz) = {w_B} rad/s must be finite")
-            return
         if abs(qn - 1.0) > QUAT_NORM_TOL and not self._warned_norm:
             self._warned_norm = True
             self.log(
@@ -276,6 +272,16 @@ class LorentzTorque(Fmi2Slave):
             return
         self._input_error = ""
         self._values.update(zip(_ATTITUDE_OUTPUTS, values, strict=True))
+
+    def _input_problem(self) -> str:
+        """Why the current inputs cannot give a torque ("" if they can)."""
+        q = (self.q1, self.q2, self.q3, self.q4)
+        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+        if not (math.isfinite(qn) and qn > 0.0):
+            return f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
+        if not (math.isfinite(self.wx) and math.isfinite(self.wy) and math.isfinite(self.wz)):
+            return f"input body rates (wx, wy, wz) = {(self.wx, self.wy, self.wz)} rad/s must be finite"
+        return ""
 
     def _reject(self, why: str) -> None:
         if why != self._input_error:
