@@ -74,6 +74,8 @@ def plot_study(study: dict, path: str) -> None:
         )
     h = np.array(study[next(iter(study))]["steps"])
     ax.loglog(h, h * study[next(iter(study))]["errors"][-1] / h[-1], "k:", lw=0.8, label="first order")
+    ax.set_xticks(h, [f"{x:g}" for x in h])
+    ax.xaxis.set_minor_locator(matplotlib.ticker.NullLocator())
     ax.set_xlabel("communication step h [s]")
     ax.set_ylabel("error of the torque's effect [1]")
     ax.grid(alpha=0.3, which="both")

@@ -26,30 +26,38 @@ COLUMNS = ["torque.Mx", "torque.My", "torque.Mz", "attitude.wz", "attitude.HX", 
 def compare_torque_models(
     stop: float = 600.0, step: float = 0.1, charge: float = 1.0, build_dir: str | Path = "build"
 ) -> dict[str, dict[str, float]]:
-    """Per model: RMS torque magnitude [N.m], spin-rate change [rad/s], drift of H's direction [deg]."""
+    """Per model: RMS torque magnitude [N.m], and at the end, against the torque-free run,
+    the spin-rate change [rad/s] and the angle of H [deg]."""
     if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
         build_all(build_dir)
     units = {
         "attitude": Path(build_dir) / "RigidBodyAttitude.fmu",
         "torque": Path(build_dir) / "LorentzTorque.fmu",
     }
-    table = {}
-    for name, params in MODELS.items():
-        res = simulate(
+
+    def run(params: dict) -> np.ndarray:
+        return simulate(
             units,
             coupling("equatorial"),
             stop=stop,
             step=step,
-            parameters={"torque": {"Q": charge, **params}},
+            parameters={"torque": params},
             outputs=COLUMNS,
         )
+
+    # Against the torque-free run: the spin rate nutates, torque or not.
+    free = run({"Q": 0.0})
+    H_free = np.array([free[c][-1] for c in COLUMNS[4:]])
+    table = {}
+    for name, params in MODELS.items():
+        res = run({"Q": charge, **params})
         M = np.column_stack([res[c] for c in COLUMNS[:3]])
-        H = np.column_stack([res[c] for c in COLUMNS[4:]])
-        cos = H[-1] @ H[0] / (np.linalg.norm(H[-1]) * np.linalg.norm(H[0]))
+        H = np.array([res[c][-1] for c in COLUMNS[4:]])
+        angle = np.arctan2(np.linalg.norm(np.cross(H_free, H)), H_free @ H)
         table[name] = {
             "rms_torque": float(np.sqrt((M**2).sum(axis=1).mean())),
-            "delta_wz": float(res["attitude.wz"][-1] - res["attitude.wz"][0]),
-            "H_drift_deg": float(np.degrees(np.arccos(min(1.0, cos)))),
+            "delta_wz": float(res["attitude.wz"][-1] - free["attitude.wz"][-1]),
+            "H_drift_deg": float(np.degrees(angle)),
         }
     return table
 

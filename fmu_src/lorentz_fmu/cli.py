@@ -96,13 +96,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}; wrote {out}"
     )
     if args.plot:
-        plot_coupled(
-            result,
-            args.plot,
-            torque,
-            attitude,
-            title=f"{Path(args.scenario).stem}: step {sc.step:g} s, {sc.frame}-frame torque",
-        )
+        q = sc.parameters.get(torque, {}).get("Q", "default")
+        title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s, {sc.frame}-frame torque"
+        plot_coupled(result, args.plot, torque, attitude, title=title)
         print(f"wrote {args.plot}")
     return 0
 
