@@ -60,6 +60,11 @@ def test_result_is_an_fmpy_style_array(units, tmp_path):
     assert res.dtype.names == ("time", "attitude.wz", "torque.Mx")
     write_csv(str(tmp_path / "r.csv"), res)
     assert (tmp_path / "r.csv").read_text().startswith('"time","attitude.wz","torque.Mx"')
+    # fmpy.util.plot_result draws with plotly (its image export needs a browser, not here):
+    from fmpy.util import create_plotly_figure
+
+    figure = create_plotly_figure(res)
+    assert {trace.name for trace in figure.data} == {"attitude.wz", "torque.Mx"}
 
 
 def test_a_discarding_unit_stops_the_run_with_its_reason_and_the_rows_so_far(units):
