@@ -136,5 +136,8 @@ def build_unit(unit: Unit, out_dir: Path | str = DEFAULT_OUT) -> Path:
 
 
 def build_all(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
-    """Build every unit in UNITS into out_dir."""
-    return [build_unit(u, out_dir) for u in UNITS]
+    """Build every unit in UNITS into out_dir, and the SSP package of the coupled system."""
+    from .ssp import SYSTEM, write_ssp
+
+    fmus = [build_unit(u, out_dir) for u in UNITS]
+    return [*fmus, write_ssp(out_dir, Path(out_dir) / f"{SYSTEM}.ssp")]

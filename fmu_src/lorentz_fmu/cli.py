@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+import tempfile
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -48,7 +49,15 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from .cosim import CoSimulationError, simulate
     from .plot import plot_columns, plot_coupled
 
-    sc = scn.load(args.scenario, build_dir=args.build_dir)
+    if str(args.scenario).endswith(".ssp"):
+        from .ssp import load_ssp
+
+        overrides = dict(_split_ssv(text) for text in args.ssv)
+        sc = load_ssp(args.scenario, overrides, workdir=tempfile.mkdtemp(prefix="lorentz_fmu_ssp_"))
+    elif args.ssv:
+        raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
+    else:
+        sc = scn.load(args.scenario, build_dir=args.build_dir)
     scn.apply_overrides(sc, args.stop, args.step, args.set)
     build_dir = Path(args.build_dir).resolve()
     needed = [
@@ -103,6 +112,13 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _split_ssv(text: str) -> tuple[str, str]:
+    name, sep, path = text.partition("=")
+    if not sep or not name or not path:
+        raise ValueError(f"--ssv {text!r}: expected component=file.ssv")
+    return name, path
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the `lorentz-fmu` console script; returns the exit code."""
     parser = argparse.ArgumentParser(prog="lorentz-fmu", description=__doc__)
@@ -111,7 +127,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_build.add_argument("--out", default="build", help="output folder (default: build)")
     p_build.set_defaults(func=_cmd_build)
     p_sim = sub.add_parser("simulate", help="run a scenario (TOML) by fmpy-driven co-simulation")
-    p_sim.add_argument("scenario", help="scenario file, e.g. examples/reference_spinner.toml")
+    p_sim.add_argument(
+        "scenario", help="scenario: a TOML file (examples/reference_spinner.toml) or an .ssp package"
+    )
     p_sim.add_argument("--stop", type=float, help="stop time [s] (overrides the file)")
     p_sim.add_argument("--step", type=float, help="communication step [s] (overrides the file)")
     p_sim.add_argument(
@@ -123,6 +141,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p_sim.add_argument("--out", help="CSV file to write (default: <scenario>.csv)")
     p_sim.add_argument("--plot", metavar="PNG", help="also write a figure of the run")
+    p_sim.add_argument(
+        "--ssv",
+        action="append",
+        default=[],
+        metavar="COMPONENT=FILE.ssv",
+        help="with an .ssp: replace a component's parameters from a parameter set (repeatable)",
+    )
     p_sim.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
     p_sim.set_defaults(func=_cmd_simulate)
     args = parser.parse_args(argv)

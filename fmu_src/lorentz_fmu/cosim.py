@@ -90,10 +90,17 @@ class _Group:
         self.dst_vr = (ctypes.c_uint * n)(*[target.vr(t) for _, t in pairs])
         self.buf = (ctypes.c_double * n)()
 
-    def transfer(self) -> None:
-        s, t = self.source, self.target
+    def fetch(self) -> None:
+        s = self.source
         _check(s, "fmi2GetReal", s.get_real(s.component, self.src_vr, self.n, self.buf))
+
+    def deliver(self) -> None:
+        t = self.target
         _check(t, "fmi2SetReal", t.set_real(t.component, self.dst_vr, self.n, self.buf))
+
+    def transfer(self) -> None:
+        self.fetch()
+        self.deliver()
 
 
 class _Recorder:
@@ -200,8 +207,12 @@ def simulate(
             t = start + k * step
             h = min(step, stop - t) if k == n_steps - 1 else step
             if not gauss_seidel:
+                # Jacobi: every output is read before any input is set (with direct
+                # feedthrough, reading after setting would make it Gauss-Seidel).
                 for g in groups:
-                    g.transfer()
+                    g.fetch()
+                for g in groups:
+                    g.deliver()
             for u in order:
                 if gauss_seidel:
                     for g in into[u.instance_name]:
