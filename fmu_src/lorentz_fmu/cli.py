@@ -112,6 +112,28 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def host_environment() -> dict[str, str]:
+    """The environment a non-Python FMI host needs to run this project's pythonfmu FMUs
+    with this Python: its shared libpython preloaded, and its home (the FMUs import only
+    the standard library and what they bundle, so no PYTHONPATH)."""
+    import sysconfig
+
+    libdir, soname = sysconfig.get_config_var("LIBDIR"), sysconfig.get_config_var("INSTSONAME")
+    lib = Path(libdir or "", soname or "")
+    if not sysconfig.get_config_var("Py_ENABLE_SHARED") or not lib.is_file():
+        raise OSError(
+            f"this Python ({sys.executable}) has no shared libpython (it was built without "
+            "--enable-shared): a non-Python host cannot load pythonfmu FMUs with it"
+        )
+    return {"LD_PRELOAD": str(lib), "PYTHONHOME": sys.base_prefix}
+
+
+def _cmd_host_env(args: argparse.Namespace) -> int:
+    for name, value in host_environment().items():
+        print(f"export {name}={value}")
+    return 0
+
+
 def _split_ssv(text: str) -> tuple[str, str]:
     name, sep, path = text.partition("=")
     if not sep or not name or not path:
@@ -150,6 +172,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p_sim.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
     p_sim.set_defaults(func=_cmd_simulate)
+    p_env = sub.add_parser("host-env", help="print what a non-Python FMI host needs to load the FMUs")
+    p_env.set_defaults(func=_cmd_host_env)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -1,0 +1,107 @@
+"""Both FMUs in a non-Python host: a small C program (tests/host/host.c) built here with the
+system C compiler against the FMI 2.0 headers that fmpy ships, run with the environment
+that `lorentz-fmu host-env` prints (the README's recipe), compared with fmpy."""
+
+import math
+import shutil
+import subprocess
+import sys
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from lorentz_fmu.units import FmuUnit
+
+HERE = Path(__file__).resolve().parent
+HOST_AGREEMENT_TOL = 1e-12  # same binary, same inputs: the hosts may differ only by round-off
+
+
+@pytest.fixture(scope="module")
+def host(tmp_path_factory) -> Path:
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    exe = tmp_path_factory.mktemp("host") / "host"
+    subprocess.run(
+        [
+            cc,
+            "-O1",
+            "-Wall",
+            "-Werror",
+            "-o",
+            str(exe),
+            str(HERE / "host" / "host.c"),
+            f"-I{Path(fmpy.__file__).parent / 'c-code'}",
+            "-ldl",
+        ],
+        check=True,
+    )
+    return exe
+
+
+@pytest.fixture(scope="module")
+def host_env() -> dict[str, str]:
+    out = subprocess.run(
+        [sys.executable, "-m", "lorentz_fmu.cli", "host-env"], capture_output=True, text=True, check=True
+    ).stdout
+    env = {}
+    for line in out.splitlines():
+        name, _, value = line.removeprefix("export ").partition("=")
+        env[name] = value
+    assert set(env) == {"LD_PRELOAD", "PYTHONHOME"}
+    return env
+
+
+CASES = {
+    "LorentzTorque": (
+        {"Q": 1.0, "q1": 0.1, "q2": -0.2, "q3": 0.3, "q4": math.sqrt(0.86), "wx": 0.1, "wz": 3.0},
+        ["Mx", "My", "Mz", "MX", "MY", "MZ", "B", "X", "Y", "Z", "f"],
+        10.0,
+    ),
+    "RigidBodyAttitude": (
+        {"MX": 1e-3, "Mz": 2e-3},
+        ["q1", "q2", "q3", "q4", "wx", "wy", "wz", "HX", "T_rot"],
+        0.1,
+    ),
+}
+
+
+@pytest.mark.parametrize("model", sorted(CASES))
+def test_c_host_reproduces_fmpy(model, fmu_dir, host, host_env, tmp_path):
+    values, outputs, step = CASES[model]
+    fmu = fmu_dir / f"{model}.fmu"
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = tmp_path / model
+    zipfile.ZipFile(fmu).extractall(unzipped)
+    args = [
+        str(host),
+        str(unzipped),
+        model,
+        md.guid,
+        repr(step),
+        "100",
+        ",".join(str(vr[o]) for o in outputs),
+    ]
+    args += [f"{vr[n]}={v!r}" for n, v in values.items()]
+    proc = subprocess.run(
+        args, capture_output=True, text=True, timeout=300, env={**host_env, "PATH": "/usr/bin:/bin"}
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
+    with FmuUnit(fmu, model) as u:
+        u.slave.setupExperiment(startTime=0.0)
+        u.set(values)
+        u.slave.enterInitializationMode()
+        u.slave.exitInitializationMode()
+        rows = [[0.0, *u.get(outputs)]]
+        for k in range(100):
+            assert u.do_step(k * step, step) == 0
+            rows.append([(k + 1) * step, *u.get(outputs)])
+    py_rows = np.array(rows)
+    assert c_rows.shape == py_rows.shape == (101, len(outputs) + 1)
+    scale = np.abs(py_rows).max(axis=0)
+    assert (np.abs(c_rows - py_rows) <= HOST_AGREEMENT_TOL * scale).all()
