@@ -21,7 +21,8 @@ def test_cli_build_writes_every_unit(tmp_path):
         timeout=300,
     )
     assert proc.returncode == 0, proc.stderr
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
+    names = sorted(p.name for p in tmp_path.iterdir())
+    assert names == ["ChargedSpacecraft.ssp", "LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
 
 
 @pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude"])

@@ -122,7 +122,7 @@ def test_jacobi_converges_to_the_same_solution(units):
         torque_effect_error(
             state_row(simulate(units, coupling(), step=h, algorithm="jacobi", **common)), ref, free
         )
-        for h in (0.2, 0.1)
+        for h in (0.1, 0.05)
     ]
     assert errors[1] < 0.6 * errors[0]
 

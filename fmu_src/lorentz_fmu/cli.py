@@ -134,6 +134,17 @@ def _cmd_host_env(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_cross_check(args: argparse.Namespace) -> int:
+    from .build import build_all
+    from .crosscheck import write_cross_check
+
+    if not (Path(args.build_dir) / "LorentzTorque.fmu").is_file():
+        build_all(args.build_dir)
+    for folder in write_cross_check(args.build_dir, args.out):
+        print(folder)
+    return 0
+
+
 def _split_ssv(text: str) -> tuple[str, str]:
     name, sep, path = text.partition("=")
     if not sep or not name or not path:
@@ -174,6 +185,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_sim.set_defaults(func=_cmd_simulate)
     p_env = sub.add_parser("host-env", help="print what a non-Python FMI host needs to load the FMUs")
     p_env.set_defaults(func=_cmd_host_env)
+    p_cc = sub.add_parser(
+        "cross-check", help="write FMI cross-check folders (FMU, inputs, reference, options)"
+    )
+    p_cc.add_argument("--out", default="cross-check", help="output folder (default: cross-check)")
+    p_cc.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
+    p_cc.set_defaults(func=_cmd_cross_check)
     args = parser.parse_args(argv)
     try:
         return args.func(args)

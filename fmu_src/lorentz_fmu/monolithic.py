@@ -54,15 +54,16 @@ def simulate_monolithic(
     attitude_params: Mapping[str, float] | None = None,
     rtol: float = 1e-12,
     atol: float = 1e-12,
+    torque=None,
 ) -> np.ndarray:
     """Structured array (time [s], q1..q4 [1], wx, wy, wz [rad/s]) at ``t_eval``.
 
     Parameters use the FMUs' names and defaults (the reference scenario); the start time
-    is ``t_eval[0]``.
+    is ``t_eval[0]``. ``torque(t, q, w_B) -> M_B`` [N.m] replaces the electric torque.
     """
     a = {**ATTITUDE_DEFAULTS, **(attitude_params or {})}
     inertia = (a["Ix"], a["Iy"], a["Iz"])
-    torque = torque_function(torque_params or {})
+    torque = torque or torque_function(torque_params or {})
     q0 = np.array([a["q1_0"], a["q2_0"], a["q3_0"], a["q4_0"]], float)
     y0 = np.concatenate([q0 / np.linalg.norm(q0), [a["wx_0"], a["wy_0"], a["wz_0"]]])
 

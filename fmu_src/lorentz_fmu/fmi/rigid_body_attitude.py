@@ -64,7 +64,8 @@ VARIABLES: list[Var] = [
     out("HY", "N.m.s", "Angular momentum in N, Y", (), (*_I, *_Q0, *_W0)),
     out("HZ", "N.m.s", "Angular momentum in N, Z", (), (*_I, *_Q0, *_W0)),
     out("T_rot", "J", "Rotational kinetic energy", (), (*_I, *_W0)),
-    Var("n_steps", "output", "", "Accepted internal integrator steps so far", type="Integer"),
+    # local, not output: a diagnostic of the integrator, not a result to connect or compare
+    Var("n_steps", "local", "", "Accepted internal integrator steps so far", type="Integer"),
 ]
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = tuple(v.name for v in VARIABLES if v.causality == "input")

@@ -42,7 +42,7 @@ class Var:
     Initialization Mode (FMI 2.0 ModelStructure, Outputs and InitialUnknowns)."""
 
     name: str
-    causality: str  # "parameter", "input" or "output"
+    causality: str  # "parameter", "input", "output" or "local"
     unit: str  # a key of UNITS; "" for Integer variables
     description: str
     start: float | int | None = None
@@ -97,7 +97,16 @@ def register(
 
     for v in variables:
         kind = Real if v.type == "Real" else Integer
-        if v.causality == "output":
+        if v.causality == "local":
+            sv = kind(
+                v.name,
+                causality=Fmi2Causality.local,
+                variability=Fmi2Variability.discrete,
+                initial=Fmi2Initial.calculated,
+                description=v.description,
+                getter=getter(v.name),
+            )
+        elif v.causality == "output":
             sv = kind(
                 v.name,
                 causality=Fmi2Causality.output,
