@@ -125,3 +125,29 @@ def test_progress_bar_appears_only_after_a_second(monkeypatch, capsys):
     bar(10, 10)  # the end is always shown
     err = capsys.readouterr().err
     assert "run [######" in err and "100.0% 10/10 steps" in err
+
+
+def test_simulate_runs_the_ssp_package_with_an_ssv_override(fmu_dir, tmp_path):
+    from lorentz_fmu.fmi.lorentz_torque import VARIABLES
+    from lorentz_fmu.ssp import parameter_set, xml_bytes
+
+    (tmp_path / "charged.ssv").write_bytes(xml_bytes(parameter_set("charged", VARIABLES, {"Q": 1.0})))
+    ssp = fmu_dir / "ChargedSpacecraft.ssp"
+    plain = cli("simulate", ssp, "--stop", 1, "--out", tmp_path / "a.csv")
+    charged = cli(
+        "simulate",
+        ssp,
+        "--stop",
+        1,
+        "--ssv",
+        f"torque={tmp_path / 'charged.ssv'}",
+        "--out",
+        tmp_path / "b.csv",
+    )
+    assert plain.returncode == 0 and charged.returncode == 0, plain.stderr + charged.stderr
+    from fmpy.util import read_csv
+
+    a, b = read_csv(str(tmp_path / "a.csv")), read_csv(str(tmp_path / "b.csv"))
+    assert b["torque.MX"][0] / a["torque.MX"][0] == pytest.approx(1e6, rel=1e-9)  # Q: 1e-6 C -> 1 C
+    bad = cli("simulate", ssp, "--ssv", f"nobody={tmp_path / 'charged.ssv'}", "--out", tmp_path / "c.csv")
+    assert bad.returncode == 2 and "no component 'nobody'" in bad.stderr

@@ -125,7 +125,8 @@ def system_structure(
     return root
 
 
-def _text(el: ET.Element) -> bytes:
+def xml_bytes(el: ET.Element) -> bytes:
+    """The element as an indented UTF-8 XML document."""
     ET.indent(el, space="  ")
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(el, encoding="utf-8") + b"\n"
 
@@ -144,11 +145,13 @@ def write_ssp(
     if not (math.isfinite(step) and step > 0):
         raise ValueError(f"step = {step!r} s must be positive")
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", _text(system_structure(coupling(frame), step, stop)))
+        z.writestr("SystemStructure.ssd", xml_bytes(system_structure(coupling(frame), step, stop)))
         for name, (model, variables) in COMPONENTS.items():
             z.write(fmu_dir / f"{model}.fmu", f"resources/{model}.fmu")
             values = (parameters or {}).get(name, {})
-            z.writestr(f"resources/{name}.ssv", _text(parameter_set(f"{name} parameters", variables, values)))
+            z.writestr(
+                f"resources/{name}.ssv", xml_bytes(parameter_set(f"{name} parameters", variables, values))
+            )
     return out
 
 
