@@ -283,3 +283,18 @@ def test_fmu_runs_its_bundled_physics_not_the_hosts(torque_fmu, tmp_path):
     expected = expected_outputs({"Q": 1.0}, 10.0, (0, 0, 0, 1), (0, 0, 0))
     assert float(proc.stdout.split()[-1]) == pytest.approx(expected["Mx"], rel=1e-12)
     assert DEFAULTS["Q"] == ref.CHARGE
+
+
+def test_an_internal_error_in_doStep_discards_instead_of_raising():
+    # pythonfmu would turn an exception into fmi2Fatal; the slaves turn it into a Discard.
+    from lorentz_fmu.fmi.lorentz_torque import LorentzTorque
+
+    slave = LorentzTorque(instance_name="direct")
+
+    def broken(t, h):
+        raise ZeroDivisionError("boom")
+
+    slave._do_step = broken
+    assert slave.do_step(2.0, 1.0) is False
+    (msg,) = [m.msg for m in slave.log_queue]
+    assert "doStep at t = 2.0 s discarded: internal error ZeroDivisionError('boom')" in msg

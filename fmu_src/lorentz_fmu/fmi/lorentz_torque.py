@@ -8,7 +8,6 @@ without a doStep; after doStep(t, h) they belong to t + h.
 
 import math
 
-from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from .. import reference as ref
@@ -18,7 +17,7 @@ from ..field import dipole_axis, dipole_field, eta_m_at
 from ..orbit import Elements, initial_mean_anomaly, propagate
 from ..torque import charge_moment_torque, report_torque
 from ..vec import matvec, norm, tmatvec
-from .errors import fail
+from .errors import SafeSlave, fail
 from .variables import Var, check_range, inp, out, param, register
 
 _ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu")
@@ -114,7 +113,7 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     return errors
 
 
-class LorentzTorque(Fmi2Slave):
+class LorentzTorque(SafeSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
     version = "0.1.0"
@@ -165,15 +164,6 @@ class LorentzTorque(Fmi2Slave):
         errors = self._check_parameters()
         if errors:
             fail(self, errors)
-
-    def do_step(self, current_time, step_size):
-        try:
-            return self._do_step(current_time, step_size)
-        except Exception as exc:  # never take the importer down (pythonfmu: exception = fatal)
-            self.log(
-                f"doStep at t = {current_time!r} s discarded: internal error {exc!r}", Fmi2Status.discard
-            )
-            return False
 
     def _do_step(self, current_time: float, step_size: float) -> bool:
         # Only the inputs' validity matters here; the outputs are evaluated when read.

@@ -8,13 +8,12 @@ constant over a communication step; the N-frame torque is rotated into B at ever
 
 import math
 
-from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 from .. import reference as ref
 from ..attitude import angular_momentum_N, kinetic_energy, project_unit_quaternion, rigid_body_rhs
 from ..integrate import advance
-from .errors import fail
+from .errors import SafeSlave, fail
 from .variables import Var, check_range, inp, out, param, register
 
 _I = ("Ix", "Iy", "Iz")
@@ -102,7 +101,7 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     return errors
 
 
-class RigidBodyAttitude(Fmi2Slave):
+class RigidBodyAttitude(SafeSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
     version = "0.1.0"
@@ -149,15 +148,6 @@ class RigidBodyAttitude(Fmi2Slave):
         self._y = [x / qn for x in q0] + [getattr(self, n) for n in _W0]
         self._h = 0.0
         self._steps = 0
-
-    def do_step(self, current_time, step_size):
-        try:
-            return self._do_step(current_time, step_size)
-        except Exception as exc:  # never take the importer down (pythonfmu: exception = fatal)
-            self.log(
-                f"doStep at t = {current_time!r} s discarded: internal error {exc!r}", Fmi2Status.discard
-            )
-            return False
 
     def _do_step(self, current_time: float, step_size: float) -> bool:
         M = [getattr(self, n) for n in _INPUTS]
