@@ -271,3 +271,22 @@ def test_work_limit_discards_a_step_that_needs_too_many_internal_steps(attitude_
         assert u.get(STATE) == before
         (msg,) = [m.message for m in u.messages if m.status == DISCARD]
         assert "100 internal steps without reaching t = 1001.0 s" in msg
+
+
+def test_a_torque_ramp_gives_the_closed_form_of_a_body_at_rest(attitude_fmu):
+    # Mz(t) = k t from rest about a principal axis: wz = k t² / (2 Iz), angle = k t³ / (6 Iz).
+    k, Iz = 1e-3, ref.INERTIA[2]
+    rest = {"wx_0": 0.0, "wy_0": 0.0, "wz_0": 0.0}
+    with FmuUnit(attitude_fmu, "attitude") as u:
+        u.initialize(0.0, values=rest)
+        t = 0.0
+        for _ in range(20):  # the master gives each step's start value and rate
+            u.set({"Mz": k * t, "dMzdt": k})
+            assert u.do_step(t, 2.5) == OK
+            t += 2.5
+        wz, q3, q4 = u.get(["wz", "q3", "q4"])
+    assert wz == pytest.approx(k * t**2 / (2 * Iz), rel=1e-12)
+    angle = k * t**3 / (6 * Iz)
+    assert q3 == pytest.approx(math.sin(angle / 2), abs=1e-9) and q4 == pytest.approx(
+        math.cos(angle / 2), abs=1e-9
+    )

@@ -72,12 +72,22 @@ def kinetic_energy(w_B: Vec3, inertia: Vec3) -> float:
     return 0.5 * (inertia[0] * w_B[0] ** 2 + inertia[1] * w_B[1] ** 2 + inertia[2] * w_B[2] ** 2)
 
 
-def rigid_body_rhs(inertia: Vec3, M_B: Vec3, M_N: Vec3):
+def rigid_body_rhs(
+    inertia: Vec3,
+    M_B: Vec3,
+    M_N: Vec3,
+    dM_B: Vec3 = (0.0, 0.0, 0.0),
+    dM_N: Vec3 = (0.0, 0.0, 0.0),
+    t0: float = 0.0,
+):
     """The right-hand side f(t, y) of (5) and (6) for y = [q1, q2, q3, q4, wx, wy, wz].
 
     The torque is M_B (in B) plus M_N (in N) rotated into B with the attitude of each
-    evaluation, both held constant; f returns [1/s] x4 and [rad/s2] x3.
+    evaluation; f returns [1/s] x4 and [rad/s2] x3. Each torque varies linearly from its
+    value at t0 with the rates dM_B, dM_N [N.m/s] (zero: held constant).
     """
+    if any(dM_B) or any(dM_N):
+        return _ramped_rhs(inertia, M_B, M_N, dM_B, dM_N, t0)
     Ix, Iy, Iz = inertia
     kx, ky, kz = (Iy - Iz) / Ix, (Iz - Ix) / Iy, (Ix - Iy) / Iz
     bx, by, bz = M_B
@@ -117,6 +127,50 @@ def rigid_body_rhs(inertia: Vec3, M_B: Vec3, M_N: Vec3):
         ]
 
     return f_rotating
+
+
+def _ramped_rhs(inertia: Vec3, M_B: Vec3, M_N: Vec3, dM_B: Vec3, dM_N: Vec3, t0: float):
+    Ix, Iy, Iz = inertia
+    kx, ky, kz = (Iy - Iz) / Ix, (Iz - Ix) / Iy, (Ix - Iy) / Iz
+    bx, by, bz = M_B
+    NX, NY, NZ = M_N
+    dbx, dby, dbz = dM_B
+    dNX, dNY, dNZ = dM_N
+
+    def f(t: float, y: list[float]) -> list[float]:
+        q1, q2, q3, q4, p, q, r = y
+        s = t - t0
+        nx, ny, nz = NX + dNX * s, NY + dNY * s, NZ + dNZ * s
+        s1, s2, s3, s4 = q1 * q1, q2 * q2, q3 * q3, q4 * q4
+        mx = (
+            bx
+            + dbx * s
+            + (s1 - s2 - s3 + s4) * nx
+            + 2.0 * ((q1 * q2 + q3 * q4) * ny + (q1 * q3 - q2 * q4) * nz)
+        )
+        my = (
+            by
+            + dby * s
+            + 2.0 * ((q1 * q2 - q3 * q4) * nx + (q2 * q3 + q1 * q4) * nz)
+            + (-s1 + s2 - s3 + s4) * ny
+        )
+        mz = (
+            bz
+            + dbz * s
+            + 2.0 * ((q1 * q3 + q2 * q4) * nx + (q2 * q3 - q1 * q4) * ny)
+            + (-s1 - s2 + s3 + s4) * nz
+        )
+        return [
+            0.5 * (p * q4 - q * q3 + r * q2),
+            0.5 * (q * q4 - r * q1 + p * q3),
+            0.5 * (r * q4 - p * q2 + q * q1),
+            -0.5 * (p * q1 + q * q2 + r * q3),
+            mx / Ix + kx * q * r,
+            my / Iy + ky * r * p,
+            mz / Iz + kz * p * q,
+        ]
+
+    return f
 
 
 def project_unit_quaternion(y: list[float]) -> None:

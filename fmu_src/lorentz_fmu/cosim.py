@@ -37,6 +37,11 @@ from .units import STATUS, FmuUnit
 STATE_OUTPUTS = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
 FRAMES = {"equatorial": ("MX", "MY", "MZ"), "body": ("Mx", "My", "Mz")}
 ALGORITHMS = ("gauss-seidel", "jacobi")
+# How an exchanged value varies over a step, for inputs x with a companion rate input dxdt:
+# "hold" (zero-order hold, rates 0), "extrapolate" (the rate of the last step), or
+# "predictor-corrector" (a step with extrapolated rates predicts the values at t + h; every
+# unit is rolled back with fmi2SetFMUstate and steps again with the rate (x(t+h) - x(t)) / h).
+SCHEMES = ("hold", "extrapolate", "predictor-corrector")
 
 
 @dataclass(frozen=True)
@@ -119,6 +124,53 @@ class _Recorder:
         row[self.columns] = self.view
 
 
+class _Ramp:
+    """The inputs of one unit that have a rate input d<name>dt, and their rates."""
+
+    def __init__(self, unit: FmuUnit, names: list[str]):
+        n = len(names)
+        self.unit, self.n = unit, n
+        self.value_vr = (ctypes.c_uint * n)(*[unit.vr(v) for v in names])
+        self.rate_vr = (ctypes.c_uint * n)(*[unit.vr(f"d{v}dt") for v in names])
+        self.buf = (ctypes.c_double * n)()
+        self.rates = (ctypes.c_double * n)()
+        self.view = np.frombuffer(self.buf, dtype=np.float64)
+        self.previous: np.ndarray | None = None  # the values at the last step's start
+        self.predicted = np.zeros(n)
+        self.h_previous = 0.0
+
+    def set_rates(self, h: float, corrector: bool) -> None:
+        u = self.unit
+        _check(u, "fmi2GetReal", u.get_real(u.component, self.value_vr, self.n, self.buf))
+        now = self.view.copy()
+        if corrector:
+            rate = (self.predicted - now) / h
+        elif self.previous is None:
+            rate = np.zeros(self.n)
+        else:
+            rate = (now - self.previous) / self.h_previous
+        if not corrector:
+            self.previous, self.h_previous = now, h
+        self.rates[:] = rate.tolist()
+        _check(u, "fmi2SetReal", u.set_real(u.component, self.rate_vr, self.n, self.rates))
+
+    def read_prediction(self) -> None:
+        u = self.unit
+        _check(u, "fmi2GetReal", u.get_real(u.component, self.value_vr, self.n, self.buf))
+        self.predicted = self.view.copy()
+
+
+def _ramps(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> list[_Ramp]:
+    per_unit: dict[str, list[str]] = {}
+    for c in connections:
+        unit, var = Connection.split(c.target)
+        if f"d{var}dt" in opened[unit].variables:
+            per_unit.setdefault(unit, []).append(var)
+    if not per_unit:
+        raise ValueError("no connected input has a rate input d<name>dt: use scheme = 'hold'")
+    return [_Ramp(opened[u], names) for u, names in per_unit.items()]
+
+
 def _check(unit: FmuUnit, function: str, status: int) -> None:
     if status > 1:  # worse than fmi2Warning
         raise FMICallException(function, status)
@@ -141,6 +193,7 @@ def simulate(
     start: float = 0.0,
     algorithm: str = "gauss-seidel",
     progress: Callable[[int, int], None] | None = None,
+    scheme: str = "hold",
 ) -> np.ndarray:
     """Run the units from ``start`` to ``stop`` [s] with communication step ``step`` [s].
 
@@ -150,6 +203,8 @@ def simulate(
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm = {algorithm!r} is not one of {ALGORITHMS}")
+    if scheme not in SCHEMES:
+        raise ValueError(f"scheme = {scheme!r} is not one of {SCHEMES}")
     if not (math.isfinite(step) and step > 0.0):
         raise ValueError(f"step = {step!r} s must be positive and finite")
     if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
@@ -203,9 +258,9 @@ def simulate(
             r.sample(row)
         done = 1
         gauss_seidel = algorithm == "gauss-seidel"
-        for k in range(n_steps):
-            t = start + k * step
-            h = min(step, stop - t) if k == n_steps - 1 else step
+        ramps = _ramps(opened, connections) if scheme != "hold" else []
+
+        def one_pass(t: float, h: float, corrector: bool = False) -> None:
             if not gauss_seidel:
                 # Jacobi: every output is read before any input is set (with direct
                 # feedthrough, reading after setting would make it Gauss-Seidel).
@@ -217,6 +272,9 @@ def simulate(
                 if gauss_seidel:
                     for g in into[u.instance_name]:
                         g.transfer()
+                for ramp in ramps:
+                    if ramp.unit is u:
+                        ramp.set_rates(h, corrector)
                 status = u.do_step_raw(u.component, t, h, fmi2True)
                 if status > 1:
                     raise CoSimulationError(
@@ -224,6 +282,23 @@ def simulate(
                         f"{_reason(u)}",
                         result(),
                     )
+
+        for k in range(n_steps):
+            t = start + k * step
+            h = min(step, stop - t) if k == n_steps - 1 else step
+            if scheme == "predictor-corrector":
+                states = [u.slave.getFMUstate() for u in order]
+                one_pass(t, h)  # predictor, with extrapolated rates
+                for ramp in ramps:  # the inputs the units would see at t + h
+                    for g in into[ramp.unit.instance_name]:
+                        g.transfer()
+                    ramp.read_prediction()
+                for u, state in zip(order, states, strict=True):
+                    u.slave.setFMUstate(state)
+                    u.slave.freeFMUstate(state)
+                one_pass(t, h, corrector=True)
+            else:
+                one_pass(t, h)
             row = data[done]
             row[0] = t + h if k == n_steps - 1 else start + (k + 1) * step
             for r in recorders:

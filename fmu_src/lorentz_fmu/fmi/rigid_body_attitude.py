@@ -63,6 +63,14 @@ VARIABLES: list[Var] = [
     out("HY", "N.m.s", "Angular momentum in N, Y", (), (*_I, *_Q0, *_W0)),
     out("HZ", "N.m.s", "Angular momentum in N, Z", (), (*_I, *_Q0, *_W0)),
     out("T_rot", "J", "Rotational kinetic energy", (), (*_I, *_W0)),
+    # Appended for higher-order coupling (value references of the above unchanged): the torque
+    # inputs vary linearly over a communication step, M(t + s) = M(t) + s dM/dt.
+    inp("dMxdt", "N.m/s", 0.0, "Rate of the B-frame torque input x over the step (0: held)"),
+    inp("dMydt", "N.m/s", 0.0, "Rate of the B-frame torque input y over the step"),
+    inp("dMzdt", "N.m/s", 0.0, "Rate of the B-frame torque input z over the step"),
+    inp("dMXdt", "N.m/s", 0.0, "Rate of the N-frame torque input X over the step (0: held)"),
+    inp("dMYdt", "N.m/s", 0.0, "Rate of the N-frame torque input Y over the step"),
+    inp("dMZdt", "N.m/s", 0.0, "Rate of the N-frame torque input Z over the step"),
     # local, not output: a diagnostic of the integrator, not a result to connect or compare
     Var("n_steps", "local", "", "Accepted internal integrator steps so far", type="Integer"),
 ]
@@ -158,7 +166,7 @@ class RigidBodyAttitude(SafeSlave):
                 Fmi2Status.discard,
             )
             return False
-        rhs = rigid_body_rhs(self._inertia(), M[:3], M[3:])
+        rhs = rigid_body_rhs(self._inertia(), M[0:3], M[3:6], M[6:9], M[9:12], current_time)
         res = advance(
             rhs,
             current_time,
