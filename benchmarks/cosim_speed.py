@@ -1,5 +1,6 @@
 """Coupled steps per second of the LorentzTorque-RigidBodyAttitude pair under the driver
-(equatorial frame, Gauss-Seidel, 0.1 s steps, the reference spinner), and the ratio to the
+(equatorial frame, Gauss-Seidel, torque held, 0.1 s steps, the reference spinner; see
+benchmarks/coupling.py for the other schemes), and the ratio to the
 same driver stepping two no-op pythonfmu units with the same interfaces, in the same
 process: the floor of this architecture.
 
@@ -30,7 +31,15 @@ def coupled_rate(units: dict[str, Path], steps: int, charge: float | None) -> fl
 
     def run(n: int) -> float:
         start = time.perf_counter()
-        simulate(units, coupling("equatorial"), stop=n * H, step=H, parameters=params, outputs=outputs)
+        simulate(
+            units,
+            coupling("equatorial"),
+            stop=n * H,
+            step=H,
+            parameters=params,
+            outputs=outputs,
+            scheme="hold",
+        )
         return time.perf_counter() - start
 
     return steps / (run(steps) - run(1))

@@ -1,4 +1,6 @@
-"""Convergence of the coupling error with the communication step, for both torque frames,
+"""Convergence of the coupling error with the communication step, for both torque frames
+(with the torque held over each step, by default; see benchmarks/coupling.py for the other
+schemes),
 against the monolithic reference (the same equations in one scipy DOP853 integration).
 
 The error is MODEL.md's: the co-simulated state minus the torque-free state, against the
@@ -29,6 +31,7 @@ def convergence_study(
     charge: float = 1.0,
     algorithm: str = "gauss-seidel",
     build_dir: str | Path = "build",
+    scheme: str = "hold",
 ) -> dict:
     """{frame: {"steps": [...], "errors": [...], "slope": fitted order}} (errors in 1)."""
     if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
@@ -54,6 +57,7 @@ def convergence_study(
                 parameters={"torque": {"Q": charge}},
                 outputs=[f"attitude.{v}" for v in STATE_OUTPUTS],
                 algorithm=algorithm,
+                scheme=scheme,
             )
             errors.append(torque_effect_error(state_row(res), ref_end, free_end))
         slope = float(np.polyfit(np.log(steps), np.log(errors), 1)[0])

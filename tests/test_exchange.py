@@ -71,6 +71,7 @@ def final_states(fmu_dir, tmp_path, stop, steps):
                 parameters={"torque": {"Q": 1.0}},
                 outputs=COLS,
                 algorithm=alg,
+                scheme="hold",  # libcosim holds its inputs over a step
             )
             for alg in ("gauss-seidel", "jacobi")
         }

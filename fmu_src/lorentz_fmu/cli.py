@@ -59,6 +59,8 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     else:
         sc = scn.load(args.scenario, build_dir=args.build_dir)
     scn.apply_overrides(sc, args.stop, args.step, args.set)
+    if args.scheme:
+        sc.scheme = args.scheme
     build_dir = Path(args.build_dir).resolve()
     needed = [
         p
@@ -102,7 +104,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     n = len(result) - 1
     print(
         f"{n} steps of {sc.step:g} s to t = {result['time'][-1]:g} s in {elapsed:.1f} s "
-        f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}; wrote {out}"
+        f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}, scheme {sc.scheme}; wrote {out}"
     )
     if args.plot:
         q = sc.parameters.get(torque, {}).get("Q", "default")
@@ -174,6 +176,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     p_sim.add_argument("--out", help="CSV file to write (default: <scenario>.csv)")
     p_sim.add_argument("--plot", metavar="PNG", help="also write a figure of the run")
+    p_sim.add_argument(
+        "--scheme",
+        choices=["auto", "hold", "extrapolate", "predictor-corrector"],
+        help="coupling scheme (overrides the file; default auto)",
+    )
     p_sim.add_argument(
         "--ssv",
         action="append",

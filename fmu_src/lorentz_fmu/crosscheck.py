@@ -19,6 +19,7 @@ import numpy as np
 from . import __version__
 from .attitude import dcm
 from .field import dipole_axis, dipole_field, eta_m_at
+from .fmi.rigid_body_attitude import VARIABLES as ATTITUDE_VARIABLES
 from .monolithic import ATTITUDE_DEFAULTS, STATE, TORQUE_DEFAULTS, simulate_monolithic, torque_function
 from .orbit import Elements, propagate
 from .units import FmuUnit
@@ -98,10 +99,13 @@ def _attitude_case(folder: Path, step: float = 0.5, stop: float = 100.0) -> None
     monolithic scipy DOP853 integration of (5), (6) at rtol 1e-12."""
     t = np.arange(0.0, stop + step / 2, step)
     M_N = np.array(ATTITUDE_TORQUE_N)
+    # every input of the unit: the constant N-frame torque, the rest zero
+    inputs = [v.name for v in ATTITUDE_VARIABLES if v.causality == "input"]
+    held = dict(zip(("MX", "MY", "MZ"), M_N, strict=True))
     _write_csv(
         folder / "RigidBodyAttitude_in.csv",
-        ("time", "Mx", "My", "Mz", "MX", "MY", "MZ"),
-        [np.array([0.0, stop]), *[np.zeros(2)] * 3, *[np.full(2, m) for m in M_N]],
+        ("time", *inputs),
+        [np.array([0.0, stop]), *[np.full(2, held.get(n, 0.0)) for n in inputs]],
     )
     ref = simulate_monolithic(t, torque=lambda tk, q, w: tuple(np.array(dcm(q)) @ M_N))
     inertia = np.array([ATTITUDE_DEFAULTS[n] for n in ("Ix", "Iy", "Iz")])

@@ -15,7 +15,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .build import MODEL_IDENTIFIERS_BUILT as MODEL_IDENTIFIERS
-from .cosim import ALGORITHMS, FRAMES, Connection, coupling
+from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, coupling
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -39,6 +39,7 @@ class Scenario:
     step: float = 0.1
     frame: str = "equatorial"
     algorithm: str = "gauss-seidel"
+    scheme: str = "auto"
     outputs: list[str] = field(default_factory=list)
     source: Path | None = None
 
@@ -53,6 +54,7 @@ class Scenario:
             "outputs": self.outputs,
             "start": self.start,
             "algorithm": self.algorithm,
+            "scheme": self.scheme,
         }
 
 
@@ -114,6 +116,7 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
         step=_number("simulation.step", sim.get("step", 0.1)),
         frame=frame,
         algorithm=sim.get("algorithm", "gauss-seidel"),
+        scheme=sim.get("scheme", "auto"),
         outputs=list(sim.get("outputs", [])),
         source=path,
     )
@@ -155,6 +158,8 @@ def validate(sc: Scenario) -> None:
         raise ScenarioError(f"{where}step = {sc.step!r} s must be positive")
     if not (math.isfinite(sc.stop) and sc.stop > sc.start):
         raise ScenarioError(f"{where}stop = {sc.stop!r} s must be after start = {sc.start!r} s")
+    if sc.scheme not in (*SCHEMES, "auto"):
+        raise ScenarioError(f"{where}simulation.scheme = {sc.scheme!r} must be one of {[*SCHEMES, 'auto']}")
     if sc.algorithm not in ALGORITHMS:
         raise ScenarioError(
             f"{where}simulation.algorithm = {sc.algorithm!r} must be one of {list(ALGORITHMS)}"
