@@ -59,7 +59,7 @@ def main() -> None:
         }
         n_floor = 20000
         _, floor_time = timed(
-            lambda: simulate(noop, coupling(), stop=n_floor * 0.1, step=0.1, outputs=COLS[:1])
+            lambda: simulate(noop, coupling(), stop=n_floor * 0.1, step=0.1, outputs=COLS[:1], scheme="hold")
         )
         floor = floor_time / n_floor
         rows = []

@@ -3,8 +3,8 @@ the change of spin rate and the drift of the spin axis (the direction of H in N)
 
 A real satellite charges to 1e-7 to 1e-6 C (MODEL.md): the sweep shows that this does
 nothing measurable, and which charge would matter. The communication step of 0.5 s
-(equatorial frame) keeps the sweep quick; it costs about 8% of the torque's effect
-(see examples/convergence.py), irrelevant on a log scale.
+(equatorial frame, default predictor-corrector) keeps the sweep quick; it costs a few
+percent of the torque's effect (benchmarks/coupling.py), irrelevant on a log scale.
 
     python examples/charge_sweep.py [--plot sweep.png]
 """
