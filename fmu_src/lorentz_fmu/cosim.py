@@ -15,8 +15,8 @@
   interpolated between its value at t and a predicted value at t + h ("predictor-corrector",
   which rolls every unit back with fmi2SetFMUstate and steps again). The default, "auto",
   takes the predictor-corrector wherever the units allow it: for the reference spinner it is
-  second order, and ten times more accurate than the hold at a tenth of a second for three
-  times the cost of a step.
+  second order, and ten to twenty times more accurate than the hold at a tenth of a second,
+  for three times the cost of a step.
 - Results: a structured numpy array, ``time`` first, then ``instance.variable`` columns,
   which ``fmpy.util.write_csv`` and ``fmpy.util.plot_result`` accept.
 - Failure: a unit's Discard, Error or Fatal stops the run with :class:`CoSimulationError`,
