@@ -65,7 +65,7 @@ def write(tmp_path, text):
         (["--step", "-1"], "", "step = -1.0 s must be positive"),
         (["--stop", "0"], "", "stop = 0.0 s must be after start = 0.0 s"),
         ([], "\n[units.torque.parameters.extra]\n", "unit 'torque' has no variable 'extra'"),
-        ([], "\n[connections_bad]\n", None),
+        (["--stop", "1"], "\n[connections_bad]\n", None),
     ],
 )
 def test_bad_scenario_input_gets_one_message_and_exit_code_2(fmu_dir, tmp_path, args, extra, message):

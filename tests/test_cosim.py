@@ -155,13 +155,14 @@ def test_report_torque_does_no_work_when_the_earth_does_not_turn(units):
     T = 0.5 * (inertia * w**2).sum(axis=1)
     assert np.abs(T / T[0] - 1).max() < MONOLITHIC_ENERGY_TOL
 
-    def drifts(step):
+    def drifts(step):  # with the torque held over each step, as the acceptance states it
         res = simulate(
             units,
             coupling("equatorial"),
             stop=stop,
             step=step,
             parameters={"torque": params},
+            scheme="hold",
             outputs=["attitude.T_rot", "attitude.HX", "attitude.HY", "attitude.HZ"],
         )
         H = np.column_stack([res[f"attitude.H{c}"] for c in "XYZ"])
