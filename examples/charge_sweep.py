@@ -15,7 +15,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from lorentz_fmu.build import build_all
+from lorentz_fmu.build import ensure_built
 from lorentz_fmu.cosim import coupling, simulate
 
 COLUMNS = ["attitude.wz", "attitude.HX", "attitude.HY", "attitude.HZ"]
@@ -31,8 +31,7 @@ def sweep_charge(
     """Structured array per charge: Q [C], the change of spin rate delta_wz [rad/s] and the
     angle drift_deg [deg] between the final angular momentum and the torque-free one's
     (which is also the initial one: torque-free, H is conserved)."""
-    if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
-        build_all(build_dir)
+    ensure_built(build_dir)
     units = {
         "attitude": Path(build_dir) / "RigidBodyAttitude.fmu",
         "torque": Path(build_dir) / "LorentzTorque.fmu",

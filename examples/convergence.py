@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from lorentz_fmu.accuracy import state_row, torque_effect_error
-from lorentz_fmu.build import build_all
+from lorentz_fmu.build import ensure_built
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
 from lorentz_fmu.monolithic import STATE, simulate_monolithic
 
@@ -34,8 +34,7 @@ def convergence_study(
     scheme: str = "hold",
 ) -> dict:
     """{frame: {"steps": [...], "errors": [...], "slope": fitted order}} (errors in 1)."""
-    if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
-        build_all(build_dir)
+    ensure_built(build_dir)
     units = {
         "attitude": Path(build_dir) / "RigidBodyAttitude.fmu",
         "torque": Path(build_dir) / "LorentzTorque.fmu",

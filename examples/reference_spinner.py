@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 from lorentz_fmu import scenario
-from lorentz_fmu.build import build_all
+from lorentz_fmu.build import ensure_built
 from lorentz_fmu.cosim import simulate
 from lorentz_fmu.plot import plot_columns, plot_coupled
 
@@ -25,8 +25,7 @@ def run_reference_spinner(
     build_dir: str | Path = "build",
 ) -> np.ndarray:
     """The coupled run of examples/reference_spinner.toml; returns the result array."""
-    if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
-        build_all(build_dir)
+    ensure_built(build_dir)
     sc = scenario.load(HERE / "reference_spinner.toml", build_dir=build_dir)
     scenario.apply_overrides(
         sc, stop=stop, step=step, sets=[f"torque.Q={charge}"] if charge is not None else []

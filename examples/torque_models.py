@@ -12,7 +12,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from lorentz_fmu.build import build_all
+from lorentz_fmu.build import ensure_built
 from lorentz_fmu.cosim import coupling, simulate
 
 MODELS = {  # name -> LorentzTorque parameters
@@ -28,8 +28,7 @@ def compare_torque_models(
 ) -> dict[str, dict[str, float]]:
     """Per model: RMS torque magnitude [N.m], and at the end, against the torque-free run,
     the spin-rate change [rad/s] and the angle of H [deg]."""
-    if not (Path(build_dir) / "LorentzTorque.fmu").is_file():
-        build_all(build_dir)
+    ensure_built(build_dir)
     units = {
         "attitude": Path(build_dir) / "RigidBodyAttitude.fmu",
         "torque": Path(build_dir) / "LorentzTorque.fmu",

@@ -43,10 +43,16 @@ def test_simulate_writes_csv_and_png(fmu_dir, tmp_path):
     assert "200 steps of 0.1 s" in proc.stdout
 
 
-def test_simulate_builds_the_units_when_build_lacks_them(tmp_path):
+def test_simulate_builds_the_units_when_build_lacks_them_or_they_are_stale(tmp_path):
     proc = cli("simulate", SCENARIO, "--stop", 1, "--out", tmp_path / "r.csv", "--build-dir", tmp_path / "b")
     assert proc.returncode == 0, proc.stderr
-    assert (tmp_path / "b" / "LorentzTorque.fmu").is_file() and "building the units" in proc.stderr
+    assert (tmp_path / "b" / "LorentzTorque.fmu").is_file() and "built the units" in proc.stderr
+    again = cli("simulate", SCENARIO, "--stop", 1, "--out", tmp_path / "r.csv", "--build-dir", tmp_path / "b")
+    assert again.returncode == 0 and "built the units" not in again.stderr  # current: kept
+    stale = tmp_path / "b" / "LorentzTorque.fmu"
+    stale.write_bytes(b"not an FMU")  # stands for one built from other sources
+    third = cli("simulate", SCENARIO, "--stop", 1, "--out", tmp_path / "r.csv", "--build-dir", tmp_path / "b")
+    assert third.returncode == 0 and "built the units" in third.stderr
 
 
 def write(tmp_path, text):

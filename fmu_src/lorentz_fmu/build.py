@@ -141,3 +141,28 @@ def build_all(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
 
     fmus = [build_unit(u, out_dir) for u in UNITS]
     return [*fmus, write_ssp(out_dir, Path(out_dir) / f"{SYSTEM}.ssp")]
+
+
+def is_current(fmu: Path | str, digest: str | None = None) -> bool:
+    """True if the FMU exists and was built from the package's present sources."""
+    fmu = Path(fmu)
+    if not fmu.is_file():
+        return False
+    digest = digest or source_digest()
+    try:
+        with zipfile.ZipFile(fmu) as z:
+            entry = z.read("resources/slavemodule.txt").decode().strip()
+    except (OSError, KeyError, zipfile.BadZipFile):
+        return False
+    return entry == f"{fmu.stem}_{digest}"
+
+
+def ensure_built(out_dir: Path | str = DEFAULT_OUT) -> bool:
+    """Build every unit into out_dir unless all are there and current; True if it built."""
+    digest = source_digest()
+    out_dir = Path(out_dir)
+    current = all(is_current(out_dir / f"{u.model_identifier}.fmu", digest) for u in UNITS)
+    if current and (out_dir / "ChargedSpacecraft.ssp").is_file():
+        return False
+    build_all(out_dir)
+    return True

@@ -45,7 +45,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     from fmpy.util import write_csv
 
     from . import scenario as scn
-    from .build import MODEL_IDENTIFIERS_BUILT, build_all
+    from .build import ensure_built
     from .cosim import CoSimulationError, simulate
     from .plot import plot_columns, plot_coupled
 
@@ -62,16 +62,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     if args.scheme:
         sc.scheme = args.scheme
     build_dir = Path(args.build_dir).resolve()
-    needed = [
-        p
-        for p in sc.units.values()
-        if Path(p).resolve().parent == build_dir
-        and Path(p).stem in MODEL_IDENTIFIERS_BUILT
-        and not Path(p).is_file()
-    ]
-    if needed:
-        print(f"building the units into {args.build_dir}/", file=sys.stderr)
-        build_all(args.build_dir)
+    # The units this project builds come from its present sources: missing or stale, rebuild.
+    if any(Path(p).resolve().parent == build_dir for p in sc.units.values()) and ensure_built(build_dir):
+        print(f"built the units into {args.build_dir}/ from the installed sources", file=sys.stderr)
     kinds = {n: Path(p).stem for n, p in sc.units.items()}
     torque = next((n for n, k in kinds.items() if k == "LorentzTorque"), None)
     attitude = next((n for n, k in kinds.items() if k == "RigidBodyAttitude"), None)
@@ -137,11 +130,10 @@ def _cmd_host_env(args: argparse.Namespace) -> int:
 
 
 def _cmd_cross_check(args: argparse.Namespace) -> int:
-    from .build import build_all
+    from .build import ensure_built
     from .crosscheck import write_cross_check
 
-    if not (Path(args.build_dir) / "LorentzTorque.fmu").is_file():
-        build_all(args.build_dir)
+    ensure_built(args.build_dir)
     for folder in write_cross_check(args.build_dir, args.out):
         print(folder)
     return 0
