@@ -109,27 +109,12 @@ def rigid_body_rhs(
 
         return f
 
-    def f_rotating(t: float, y: list[float]) -> list[float]:
-        q1, q2, q3, q4, p, q, r = y
-        s1, s2, s3, s4 = q1 * q1, q2 * q2, q3 * q3, q4 * q4
-        # M_B + A(q) M_N, rows of Shuster's matrix (see dcm)
-        mx = bx + (s1 - s2 - s3 + s4) * NX + 2.0 * ((q1 * q2 + q3 * q4) * NY + (q1 * q3 - q2 * q4) * NZ)
-        my = by + 2.0 * ((q1 * q2 - q3 * q4) * NX + (q2 * q3 + q1 * q4) * NZ) + (-s1 + s2 - s3 + s4) * NY
-        mz = bz + 2.0 * ((q1 * q3 + q2 * q4) * NX + (q2 * q3 - q1 * q4) * NY) + (-s1 - s2 + s3 + s4) * NZ
-        return [
-            0.5 * (p * q4 - q * q3 + r * q2),
-            0.5 * (q * q4 - r * q1 + p * q3),
-            0.5 * (r * q4 - p * q2 + q * q1),
-            -0.5 * (p * q1 + q * q2 + r * q3),
-            mx / Ix + kx * q * r,
-            my / Iy + ky * r * p,
-            mz / Iz + kz * p * q,
-        ]
-
-    return f_rotating
+    # An N-frame torque, rotated into B at every evaluation (with zero rates: held).
+    return _ramped_rhs(inertia, M_B, M_N, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0), 0.0)
 
 
 def _ramped_rhs(inertia: Vec3, M_B: Vec3, M_N: Vec3, dM_B: Vec3, dM_N: Vec3, t0: float):
+    """f(t, y) with M_B + s dM_B + A(q) (M_N + s dM_N), s = t - t0, rows of Shuster's matrix."""
     Ix, Iy, Iz = inertia
     kx, ky, kz = (Iy - Iz) / Ix, (Iz - Ix) / Iy, (Ix - Iy) / Iz
     bx, by, bz = M_B
