@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+import atexit
+import shutil
 import sys
 import tempfile
 import time
@@ -53,7 +55,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         from .ssp import load_ssp
 
         overrides = dict(_split_ssv(text) for text in args.ssv)
-        sc = load_ssp(args.scenario, overrides, workdir=tempfile.mkdtemp(prefix="lorentz_fmu_ssp_"))
+        workdir = tempfile.mkdtemp(prefix="lorentz_fmu_ssp_")  # the package's FMUs, removed at exit
+        atexit.register(shutil.rmtree, workdir, ignore_errors=True)
+        sc = load_ssp(args.scenario, overrides, workdir=workdir)
     elif args.ssv:
         raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
     else:
