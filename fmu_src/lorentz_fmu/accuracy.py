@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from .attitude import STATE_NAMES
+
 
 def torque_effect_error(cosim: np.ndarray, reference: np.ndarray, torque_free: np.ndarray) -> float:
     """1: error of the torque's effect on a state vector (q1..q4, wx, wy, wz) at one time.
@@ -21,5 +23,4 @@ def torque_effect_error(cosim: np.ndarray, reference: np.ndarray, torque_free: n
 
 def state_row(result: np.ndarray, prefix: str = "attitude.", row: int = -1) -> np.ndarray:
     """The attitude state (q1..q4, wx, wy, wz) of one row of a result array."""
-    names = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
-    return np.array([result[prefix + n][row] for n in names])
+    return np.array([result[prefix + n][row] for n in STATE_NAMES])

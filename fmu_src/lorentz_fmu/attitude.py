@@ -11,6 +11,7 @@ import math
 from .vec import Mat3, Vec3, tmatvec
 
 Quat = tuple[float, float, float, float]
+STATE_NAMES = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")  # the attitude state, in this order everywhere
 
 
 def dcm(q: Quat) -> Mat3:

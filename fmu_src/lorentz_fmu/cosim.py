@@ -39,9 +39,10 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2True
 
+from .attitude import STATE_NAMES
 from .units import STATUS, FmuUnit
 
-STATE_OUTPUTS = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
+STATE_OUTPUTS = STATE_NAMES
 FRAMES = {"equatorial": ("MX", "MY", "MZ"), "body": ("Mx", "My", "Mz")}
 ALGORITHMS = ("gauss-seidel", "jacobi")
 # How an exchanged value varies over a step, for inputs x with a companion rate input dxdt:
@@ -141,49 +142,51 @@ class _Ramp:
         self.rate_vr = (ctypes.c_uint * n)(*[unit.vr(f"d{v}dt") for v in names])
         self.buf = (ctypes.c_double * n)()
         self.rates = (ctypes.c_double * n)()
-        self.view = np.frombuffer(self.buf, dtype=np.float64)
-        self.previous: np.ndarray | None = None  # the values at the last step's start
-        self.predicted = np.zeros(n)
+        self.previous: list[float] | None = None  # the values at the last step's start
+        self.predicted = [0.0] * n
         self.h_previous = 0.0
 
     def set_rates(self, h: float, corrector: bool) -> None:
         u = self.unit
         _check(u, "fmi2GetReal", u.get_real(u.component, self.value_vr, self.n, self.buf))
-        now = self.view.copy()
+        now = self.buf[:]
         if corrector:
-            rate = (self.predicted - now) / h
+            rate = [(p - x) / h for p, x in zip(self.predicted, now, strict=True)]
         elif self.previous is None:
-            rate = np.zeros(self.n)
+            rate = [0.0] * self.n
         else:
-            rate = (now - self.previous) / self.h_previous
+            rate = [(x - p) / self.h_previous for x, p in zip(now, self.previous, strict=True)]
         if not corrector:
             self.previous, self.h_previous = now, h
-        self.rates[:] = rate.tolist()
+        self.rates[:] = rate
         _check(u, "fmi2SetReal", u.set_real(u.component, self.rate_vr, self.n, self.rates))
 
     def read_prediction(self) -> None:
         u = self.unit
         _check(u, "fmi2GetReal", u.get_real(u.component, self.value_vr, self.n, self.buf))
-        self.predicted = self.view.copy()
+        self.predicted = self.buf[:]
 
 
 def _auto_scheme(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> str:
     """Predictor-corrector where some connected input has a rate input and every unit can
     roll back; the zero-order hold otherwise."""
-    has_rates = any(
-        f"d{Connection.split(c.target)[1]}dt" in opened[Connection.split(c.target)[0]].variables
-        for c in connections
-    )
+    has_rates = bool(_rate_inputs(opened, connections))
     can_roll_back = all(u.model_description.coSimulation.canGetAndSetFMUstate for u in opened.values())
     return "predictor-corrector" if has_rates and can_roll_back else "hold"
 
 
-def _ramps(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> list[_Ramp]:
+def _rate_inputs(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> dict[str, list[str]]:
+    """unit -> its connected inputs that have a companion rate input d<name>dt."""
     per_unit: dict[str, list[str]] = {}
     for c in connections:
         unit, var = Connection.split(c.target)
         if f"d{var}dt" in opened[unit].variables:
             per_unit.setdefault(unit, []).append(var)
+    return per_unit
+
+
+def _ramps(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> list[_Ramp]:
+    per_unit = _rate_inputs(opened, connections)
     if not per_unit:
         raise ValueError("no connected input has a rate input d<name>dt: use scheme = 'hold'")
     return [_Ramp(opened[u], names) for u, names in per_unit.items()]
@@ -251,7 +254,6 @@ def simulate(
         into = {name: [g for g in groups if g.target is u] for name, u in opened.items()}
         recorders = _recorders(opened, outputs)
         order = list(opened.values())
-        phase = "initialization"
         t = start
         try:
             for u in order:
@@ -266,7 +268,8 @@ def simulate(
         except FMICallException as exc:
             bad = next((u for u in order if any(m.status >= 3 for m in u.messages)), order[0])
             raise CoSimulationError(
-                f"{bad.instance_name} failed in {phase} at t = {t!r} s: {_reason(bad)} ({exc})", result()
+                f"{bad.instance_name} failed in initialization at t = {t!r} s: {_reason(bad)} ({exc})",
+                result(),
             ) from None
         for g in groups:  # outputs may change when initialization ends
             g.transfer()
@@ -279,6 +282,7 @@ def simulate(
         if scheme == "auto":
             scheme = _auto_scheme(opened, connections)
         ramps = _ramps(opened, connections) if scheme != "hold" else []
+        ramps_of = {name: [r for r in ramps if r.unit is u] for name, u in opened.items()}
 
         def one_pass(t: float, h: float, corrector: bool = False) -> None:
             if not gauss_seidel:
@@ -292,9 +296,8 @@ def simulate(
                 if gauss_seidel:
                     for g in into[u.instance_name]:
                         g.transfer()
-                for ramp in ramps:
-                    if ramp.unit is u:
-                        ramp.set_rates(h, corrector)
+                for ramp in ramps_of[u.instance_name]:
+                    ramp.set_rates(h, corrector)
                 status = u.do_step_raw(u.component, t, h, fmi2True)
                 if status > 1:
                     raise CoSimulationError(

@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from . import __version__
-from .attitude import dcm
+from .attitude import STATE_NAMES, dcm
 from .field import dipole_axis, dipole_field, eta_m_at
 from .fmi.rigid_body_attitude import VARIABLES as ATTITUDE_VARIABLES
 from .monolithic import ATTITUDE_DEFAULTS, STATE, TORQUE_DEFAULTS, simulate_monolithic, torque_function
@@ -48,7 +48,7 @@ TORQUE_OUTPUTS = (
     "r",
 )
 ATTITUDE_OUTPUTS = (*STATE, "HX", "HY", "HZ", "T_rot")
-TORQUE_INPUTS = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
+TORQUE_INPUTS = STATE_NAMES  # the attitude state feeds the torque unit
 ATTITUDE_TORQUE_N = (2e-3, -1e-3, 5e-4)  # N.m, the attitude unit's constant input torque in N
 
 

@@ -13,14 +13,14 @@ from collections.abc import Mapping
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .attitude import dcm, euler_rate, quat_rate
+from .attitude import STATE_NAMES, dcm, euler_rate, quat_rate
 from .field import dipole_axis, dipole_field, eta_m_at
 from .fmi.lorentz_torque import VARIABLES as TORQUE_VARIABLES
 from .fmi.rigid_body_attitude import VARIABLES as ATTITUDE_VARIABLES
 from .orbit import Elements, initial_mean_anomaly, propagate
 from .torque import charge_moment_torque, report_torque
 
-STATE = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
+STATE = STATE_NAMES
 TORQUE_DEFAULTS = {v.name: v.start for v in TORQUE_VARIABLES if v.causality == "parameter"}
 ATTITUDE_DEFAULTS = {v.name: v.start for v in ATTITUDE_VARIABLES if v.causality == "parameter"}
 

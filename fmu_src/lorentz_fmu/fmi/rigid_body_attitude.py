@@ -11,7 +11,13 @@ import math
 from pythonfmu.enums import Fmi2Status
 
 from .. import reference as ref
-from ..attitude import angular_momentum_N, kinetic_energy, project_unit_quaternion, rigid_body_rhs
+from ..attitude import (
+    STATE_NAMES,
+    angular_momentum_N,
+    kinetic_energy,
+    project_unit_quaternion,
+    rigid_body_rhs,
+)
 from ..integrate import advance
 from .errors import SafeSlave, fail
 from .variables import Var, check_range, inp, out, param, register
@@ -76,7 +82,7 @@ VARIABLES: list[Var] = [
 ]
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = tuple(v.name for v in VARIABLES if v.causality == "input")
-_STATE_OUTPUTS = ("q1", "q2", "q3", "q4", "wx", "wy", "wz")
+_STATE_OUTPUTS = STATE_NAMES
 
 DESCRIPTION = (
     "Rigid-body attitude: Euler's equations and quaternion kinematics (scalar last), "
