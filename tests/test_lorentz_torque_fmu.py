@@ -290,6 +290,9 @@ def test_an_internal_error_in_doStep_discards_instead_of_raising():
     from lorentz_fmu.fmi.lorentz_torque import LorentzTorque
 
     slave = LorentzTorque(instance_name="direct")
+    slave.setup_experiment(2.0)
+    slave.enter_initialization_mode()
+    slave.exit_initialization_mode()
 
     def broken(t, h):
         raise ZeroDivisionError("boom")

@@ -11,7 +11,6 @@ takes the one reference of each that pythonfmu will release twice, logs the mess
 
 import ctypes
 
-from pythonfmu import Fmi2Slave
 from pythonfmu.enums import Fmi2Status
 
 
@@ -27,21 +26,3 @@ def fail(slave, messages: list[str]) -> None:
     for obj in (slave, type(slave), slave.log_queue):
         ctypes.pythonapi.Py_IncRef(ctypes.py_object(obj))
     raise FmuInputError("; ".join(messages))
-
-
-class SafeSlave(Fmi2Slave):
-    """A slave whose doStep never raises: pythonfmu would report fmi2Fatal, ending the
-    importer's simulation. An unexpected error discards the step, with its reason logged;
-    subclasses implement ``_do_step`` and leave their state as it was when it fails."""
-
-    def do_step(self, current_time, step_size):
-        try:
-            return self._do_step(current_time, step_size)
-        except Exception as exc:
-            self.log(
-                f"doStep at t = {current_time!r} s discarded: internal error {exc!r}", Fmi2Status.discard
-            )
-            return False
-
-    def _do_step(self, current_time: float, step_size: float) -> bool:
-        raise NotImplementedError

@@ -17,7 +17,7 @@ from ..field import dipole_axis, dipole_field, eta_m_at
 from ..orbit import Elements, initial_mean_anomaly, propagate
 from ..torque import charge_moment_torque, report_torque
 from ..vec import matvec, norm, tmatvec
-from .errors import SafeSlave, fail
+from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
 
 _ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu")
@@ -113,7 +113,7 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     return errors
 
 
-class LorentzTorque(SafeSlave):
+class LorentzTorque(GuardedSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
     version = "0.1.0"
@@ -123,8 +123,8 @@ class LorentzTorque(SafeSlave):
         for v in VARIABLES:
             if v.causality != "output":
                 setattr(self, v.name, v.start)
-        self._t = 0.0
-        self._values = dict.fromkeys(_OUTPUTS, 0.0)
+        # NaN until a valid evaluation: the guard refuses to report a value never computed.
+        self._values = dict.fromkeys(_OUTPUTS, math.nan)
         self._dirty = True  # outputs must be re-evaluated
         self._params_changed = True
         self._valid = False  # parameters checked and good
@@ -157,44 +157,59 @@ class LorentzTorque(SafeSlave):
         return set_
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = float(start_time)
+        super().setup_experiment(start_time, stop_time, tolerance)
         self._dirty = True
 
-    def exit_initialization_mode(self):
+    def _exit_initialization(self) -> None:
         errors = self._check_parameters()
+        if not errors:
+            # The parameters' scale can overflow the field or the orbit (e.g. B0 = 1e308).
+            self._evaluate()
+            bad = [n for n in _ORBIT_OUTPUTS if not math.isfinite(self._values[n])]
+            if bad:
+                errors.append(
+                    f"the parameters give a non-finite {', '.join(bad)} at t = {self._t!r} s "
+                    "(check a, mu, B0: they are too large for double precision)"
+                )
         if errors:
-            fail(self, errors)
+            self.refuse("fmi2ExitInitializationMode", errors)
 
     def _do_step(self, current_time: float, step_size: float) -> bool:
-        # Only the inputs' validity matters here; the outputs are evaluated when read.
-        if self._params_changed:
-            self._check_parameters()
-        if not self._valid:
-            self.log(
-                "doStep with invalid parameters: " + "; ".join(self._check_parameters()),
-                Fmi2Status.discard,
-            )
-            return False
-        # (an evaluation of the current inputs may also have found a non-finite torque)
-        why = self._input_problem() or ("" if self._dirty else self._input_error)
-        if why:
-            self.log(f"doStep at t = {current_time!r} s discarded: {why}", Fmi2Status.discard)
+        if self._dirty:  # the master set inputs without reading the outputs: check them now
+            self._evaluate()
+        if self._input_error:
+            self.log(f"doStep at t = {current_time!r} s discarded: {self._input_error}", Fmi2Status.discard)
             return False
         self._t = current_time + step_size
         self._dirty = True
         return True
 
-    def _get_fmu_state(self):
+    def _no_value_reason(self) -> str:
+        if not self._valid:
+            return "; ".join(self._check_parameters())
+        return self._input_error
+
+    def _state(self) -> dict:
         return {
             "t": self._t,
             "warned_norm": self._warned_norm,
             "vars": {n: getattr(self, n) for n in _STATE_VARS},
         }
 
-    def _set_fmu_state(self, state):
+    def _state_errors(self, state: dict) -> list[str]:
+        errors = vars_errors(state["vars"], VARIABLES, _STATE_VARS)
+        if not finite_number(state["t"]):
+            errors.append(f"t = {state['t']!r} s is not a finite time")
+        if type(state["warned_norm"]) is not bool:
+            errors.append(f"warned_norm = {state['warned_norm']!r} is not a Boolean")
+        if not errors and state["mode"] >= Mode.STEP_COMPLETE:
+            errors += parameter_errors({n: state["vars"][n] for n in _PARAMS})
+        return errors
+
+    def _apply_state(self, state: dict) -> None:
         for n, value in state["vars"].items():
             setattr(self, n, value)
-        self._t = state["t"]
+        self._t = float(state["t"])
         self._warned_norm = state["warned_norm"]
         self._dirty = self._params_changed = True
 

@@ -19,7 +19,7 @@ from ..attitude import (
     rigid_body_rhs,
 )
 from ..integrate import advance
-from .errors import SafeSlave, fail
+from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
 
 _I = ("Ix", "Iy", "Iz")
@@ -82,6 +82,7 @@ VARIABLES: list[Var] = [
 ]
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = tuple(v.name for v in VARIABLES if v.causality == "input")
+_STATE_VARS = (*_PARAMS, *_INPUTS)
 _STATE_OUTPUTS = STATE_NAMES
 
 DESCRIPTION = (
@@ -115,7 +116,7 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     return errors
 
 
-class RigidBodyAttitude(SafeSlave):
+class RigidBodyAttitude(GuardedSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
     version = "0.1.0"
@@ -125,7 +126,6 @@ class RigidBodyAttitude(SafeSlave):
         for v in VARIABLES:
             if v.causality != "output":
                 setattr(self, v.name, v.start)
-        self._t = 0.0
         self._y: list[float] | None = None  # state, set when initialization ends
         self._h = 0.0  # carried step size; 0 lets the integrator choose the first one
         self._steps = 0
@@ -135,12 +135,12 @@ class RigidBodyAttitude(SafeSlave):
     def _getter(self, name: str):
         if name in _STATE_OUTPUTS:
             i = _STATE_OUTPUTS.index(name)
-            return lambda: self._state()[i]
+            return lambda: self._y_now()[i]
         if name in ("HX", "HY", "HZ"):
             i = ("HX", "HY", "HZ").index(name)
             return lambda: self._momentum()[i]
         if name == "T_rot":
-            return lambda: kinetic_energy(self._state()[4:], self._inertia())
+            return lambda: kinetic_energy(self._y_now()[4:], self._inertia())
         if name == "n_steps":
             return lambda: self._steps
         return lambda: getattr(self, name)
@@ -148,13 +148,10 @@ class RigidBodyAttitude(SafeSlave):
     def _setter(self, name: str):
         return lambda value: setattr(self, name, value)
 
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        self._t = float(start_time)
-
-    def exit_initialization_mode(self):
+    def _exit_initialization(self) -> None:
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
         if errors:
-            fail(self, errors)
+            self.refuse("fmi2ExitInitializationMode", errors)
         q0 = [getattr(self, n) for n in _Q0]
         qn = math.sqrt(sum(x * x for x in q0))
         if abs(qn - 1.0) > 1e-6:
@@ -185,6 +182,9 @@ class RigidBodyAttitude(SafeSlave):
             project_unit_quaternion,
             self.max_steps,
         )
+        if res.ok and not all(math.isfinite(x) for x in res.y):
+            why = "the integration gave a non-finite state (torque too large?)"
+            res = res._replace(ok=False, message=why)
         if not res.ok:
             self.log(
                 f"doStep at t = {current_time!r} s discarded: {res.message}; the state is unchanged",
@@ -195,26 +195,45 @@ class RigidBodyAttitude(SafeSlave):
         self._steps += res.steps
         return True
 
-    def _get_fmu_state(self):
+    def _state(self) -> dict:
         return {
             "t": self._t,
             "y": self._y,
             "h": self._h,
             "steps": self._steps,
-            "vars": {n: getattr(self, n) for n in (*_PARAMS, *_INPUTS)},
+            "vars": {n: getattr(self, n) for n in _STATE_VARS},
         }
 
-    def _set_fmu_state(self, state):
+    def _state_errors(self, state: dict) -> list[str]:
+        errors = vars_errors(state["vars"], VARIABLES, _STATE_VARS)
+        y, mode = state["y"], state["mode"]
+        if mode >= Mode.STEP_COMPLETE:
+            if not (isinstance(y, list) and len(y) == len(STATE_NAMES) and all(map(finite_number, y))):
+                n = len(STATE_NAMES)
+                errors.append(f"y = {y!r} is not {n} finite numbers ({', '.join(STATE_NAMES)})")
+        elif y is not None:
+            errors.append(f"y = {y!r} before initialization ends (must be null)")
+        if not finite_number(state["t"]):
+            errors.append(f"t = {state['t']!r} s is not a finite time")
+        if not (finite_number(state["h"]) and state["h"] >= 0.0):
+            errors.append(f"h = {state['h']!r} s is not a finite step size >= 0")
+        if not (finite_number(state["steps"], integer=True) and state["steps"] >= 0):
+            errors.append(f"steps = {state['steps']!r} is not a count")
+        if not errors and mode >= Mode.STEP_COMPLETE:
+            errors += parameter_errors({n: state["vars"][n] for n in _PARAMS})
+        return errors
+
+    def _apply_state(self, state: dict) -> None:
         for n, value in state["vars"].items():
             setattr(self, n, value)
-        self._t, self._h, self._steps = state["t"], state["h"], state["steps"]
-        self._y = None if state["y"] is None else list(state["y"])
+        self._t, self._h, self._steps = float(state["t"]), float(state["h"]), state["steps"]
+        self._y = None if state["y"] is None else [float(x) for x in state["y"]]
 
     # --- helpers ------------------------------------------------------------------------
     def _inertia(self) -> tuple[float, float, float]:
         return (self.Ix, self.Iy, self.Iz)
 
-    def _state(self) -> list[float]:
+    def _y_now(self) -> list[float]:
         if self._y is not None:
             return self._y
         # Before initialization ends: the (normalized) start values, for InitialUnknowns.
@@ -224,5 +243,5 @@ class RigidBodyAttitude(SafeSlave):
         return q + [getattr(self, n) for n in _W0]
 
     def _momentum(self) -> tuple[float, float, float]:
-        y = self._state()
+        y = self._y_now()
         return angular_momentum_N(tuple(y[:4]), tuple(y[4:]), self._inertia())
