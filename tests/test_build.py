@@ -33,7 +33,7 @@ def test_model_description_validates_against_the_fmi2_schema(fmu_dir, name):
         names = z.namelist()
     assert schema.validate(doc), schema.error_log
     assert f"binaries/linux64/{name}.so" in names
-    assert "resources/lorentz_fmu/torque.py" in names  # the physics ships inside
+    assert "resources/lorentz_fmu/physics/torque.py" in names  # the physics ships inside
 
 
 def test_git_keeps_only_gitkeep_in_build():

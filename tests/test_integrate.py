@@ -4,7 +4,7 @@ its error control."""
 import math
 
 import pytest
-from lorentz_fmu.integrate import advance
+from lorentz_fmu.physics.integrate import advance
 
 
 def oscillator(t, y):

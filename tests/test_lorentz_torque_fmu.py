@@ -10,9 +10,9 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from lorentz_fmu import reference as ref
+from lorentz_fmu.physics import reference as ref
 from lorentz_fmu.units import DISCARD, FATAL, OK, WARNING, FmuUnit
-from torque_oracle import DEFAULTS, INPUTS, OUTPUTS, expected_outputs, max_group_error
+from torque_oracle import INPUTS, OUTPUTS, expected_outputs, max_group_error
 
 PLUMBING_REL_TOL = 1e-12  # the FMU and the oracle run the same physics: only plumbing can differ
 rng = np.random.default_rng(2)
@@ -266,14 +266,15 @@ def test_repeated_rejection_and_instantiation_never_crash_the_importer(torque_fm
 def test_fmu_runs_its_bundled_physics_not_the_hosts(torque_fmu, tmp_path):
     # A decoy lorentz_fmu, imported first, whose torque is wrong: the FMU must not use it.
     decoy = tmp_path / "decoy" / "lorentz_fmu"
-    decoy.mkdir(parents=True)
+    (decoy / "physics").mkdir(parents=True)
     (decoy / "__init__.py").write_text("")
-    (decoy / "torque.py").write_text("def report_torque(*a, **k):\n    return (1.0, 2.0, 3.0)\n")
+    (decoy / "physics" / "__init__.py").write_text("")
+    (decoy / "physics" / "torque.py").write_text("def report_torque(*a, **k):\n    return (1.0, 2.0, 3.0)\n")
     proc = run_python(f"""
         import sys
         sys.path.insert(0, {str(decoy.parent)!r})
-        import lorentz_fmu.torque
-        assert lorentz_fmu.torque.report_torque() == (1.0, 2.0, 3.0)
+        import lorentz_fmu.physics.torque
+        assert lorentz_fmu.physics.torque.report_torque() == (1.0, 2.0, 3.0)
         from fmpy import simulate_fmu
         res = simulate_fmu({str(torque_fmu)!r}, stop_time=10.0, output_interval=1.0,
                            start_values={{"Q": 1.0}}, output=["Mx"])
@@ -282,7 +283,6 @@ def test_fmu_runs_its_bundled_physics_not_the_hosts(torque_fmu, tmp_path):
     assert proc.returncode == 0, proc.stderr[-2000:]
     expected = expected_outputs({"Q": 1.0}, 10.0, (0, 0, 0, 1), (0, 0, 0))
     assert float(proc.stdout.split()[-1]) == pytest.approx(expected["Mx"], rel=1e-12)
-    assert DEFAULTS["Q"] == ref.CHARGE
 
 
 def test_an_internal_error_in_doStep_discards_instead_of_raising():

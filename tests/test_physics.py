@@ -4,12 +4,12 @@ import math
 
 import numpy as np
 import pytest
-from lorentz_fmu import reference as ref
-from lorentz_fmu.attitude import dcm, quat_rate
-from lorentz_fmu.constants import B0_DIPOLE, MU_EARTH, OMEGA_EARTH, R_EARTH
-from lorentz_fmu.field import dipole_axis, dipole_field
-from lorentz_fmu.orbit import Elements, propagate, solve_kepler
-from lorentz_fmu.torque import charge_moment_torque, report_torque
+from lorentz_fmu.physics import reference as ref
+from lorentz_fmu.physics.attitude import dcm, quat_rate
+from lorentz_fmu.physics.constants import B0_DIPOLE, MU_EARTH, OMEGA_EARTH, R_EARTH
+from lorentz_fmu.physics.field import dipole_axis, dipole_field
+from lorentz_fmu.physics.orbit import Elements, propagate, solve_kepler
+from lorentz_fmu.physics.torque import charge_moment_torque, report_torque
 from scipy.integrate import solve_ivp
 
 rng = np.random.default_rng(20090101)

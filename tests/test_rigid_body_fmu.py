@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from lorentz_fmu import reference as ref
+from lorentz_fmu.physics import reference as ref
 from lorentz_fmu.units import DISCARD, FATAL, OK, FmuUnit
 from scipy.integrate import solve_ivp
 from scipy.special import ellipj, ellipkinc

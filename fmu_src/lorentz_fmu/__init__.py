@@ -6,7 +6,7 @@ Conventions, stated once and kept everywhere:
   upper-case axis letters (X, Y, Z) are components in N.
 - B is the body frame of principal axes; lower-case letters (x, y, z) are components in B.
 - The attitude quaternion q = (q1, q2, q3, q4) has its scalar part LAST and unit norm.
-  ``A(q)`` (Shuster's matrix, :func:`lorentz_fmu.attitude.dcm`) maps N components to B:
+  ``A(q)`` (Shuster's matrix, :func:`lorentz_fmu.physics.attitude.dcm`) maps N components to B:
   ``v_B = A(q) v_N``.
 - SI units everywhere, inside and at the FMU boundary.
 

@@ -39,7 +39,7 @@ import numpy as np
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2True
 
-from .attitude import STATE_NAMES
+from .physics.attitude import STATE_NAMES
 from .units import STATUS, FmuUnit
 
 STATE_OUTPUTS = STATE_NAMES

@@ -15,38 +15,17 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+from fmpy import read_model_description
 
 from . import __version__
-from .attitude import STATE_NAMES, dcm
-from .field import dipole_axis, dipole_field, eta_m_at
-from .fmi.rigid_body_attitude import VARIABLES as ATTITUDE_VARIABLES
-from .monolithic import ATTITUDE_DEFAULTS, STATE, TORQUE_DEFAULTS, simulate_monolithic, torque_function
-from .orbit import Elements, propagate
+from .monolithic import ATTITUDE_DEFAULTS, STATE, simulate_monolithic
+from .physics.attitude import STATE_NAMES, dcm
+from .physics.reference import TorqueParameters
+from .physics.torque_unit import OUTPUTS as TORQUE_UNIT_OUTPUTS
+from .physics.torque_unit import TorqueUnitModel
 from .units import FmuUnit
 
-TORQUE_OUTPUTS = (
-    "Mx",
-    "My",
-    "Mz",
-    "MX",
-    "MY",
-    "MZ",
-    "BX",
-    "BY",
-    "BZ",
-    "Bx",
-    "By",
-    "Bz",
-    "B",
-    "X",
-    "Y",
-    "Z",
-    "VX",
-    "VY",
-    "VZ",
-    "f",
-    "r",
-)
+TORQUE_OUTPUTS = TORQUE_UNIT_OUTPUTS
 ATTITUDE_OUTPUTS = (*STATE, "HX", "HY", "HZ", "T_rot")
 TORQUE_INPUTS = STATE_NAMES  # the attitude state feeds the torque unit
 ATTITUDE_TORQUE_N = (2e-3, -1e-3, 5e-4)  # N.m, the attitude unit's constant input torque in N
@@ -78,18 +57,10 @@ def _torque_case(folder: Path, step: float = 1.0, stop: float = 600.0) -> None:
     )
     w = np.column_stack([0.02 * np.cos(0.05 * t), 0.02 * np.sin(0.05 * t), 3.0 + 0 * t])
     _write_csv(folder / "LorentzTorque_in.csv", ("time", *TORQUE_INPUTS), [t, *q.T, *w.T])
-    p = TORQUE_DEFAULTS
-    torque = torque_function({})
-    el = Elements(p["a"], p["e"], p["inc"], p["raan"], p["argp"], p["f0"], p["mu"])
-    rows = []
-    for tk, qk, wk in zip(t, q, w, strict=True):
-        A = np.array(dcm(tuple(qk)))
-        M_B = np.array(torque(tk, tuple(qk), tuple(wk)))
-        st = propagate(el, tk)
-        k_m = dipole_axis(p["beta_m"], eta_m_at(p["eta_m0"], p["omega_earth"], tk))
-        B_N = np.array(dipole_field(st.i_o, st.r, k_m, p["B0"]))
-        rows.append([*M_B, *(A.T @ M_B), *B_N, *(A @ B_N), np.linalg.norm(B_N), *st.r_N, *st.v_N, st.f, st.r])
-    rows = np.array(rows)
+    model = TorqueUnitModel(TorqueParameters())  # the FMU's defaults
+    rows = np.array(
+        [list(model.outputs(tk, tuple(qk), tuple(wk)).values()) for tk, qk, wk in zip(t, q, w, strict=True)]
+    )
     _write_csv(folder / "LorentzTorque_ref.csv", ("time", *TORQUE_OUTPUTS), [t, *rows.T])
     _opt(folder / "LorentzTorque_ref.opt", step, stop)
 
@@ -100,7 +71,8 @@ def _attitude_case(folder: Path, step: float = 0.5, stop: float = 100.0) -> None
     t = np.arange(0.0, stop + step / 2, step)
     M_N = np.array(ATTITUDE_TORQUE_N)
     # every input of the unit: the constant N-frame torque, the rest zero
-    inputs = [v.name for v in ATTITUDE_VARIABLES if v.causality == "input"]
+    md = read_model_description(str(folder / "RigidBodyAttitude.fmu"))
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
     held = dict(zip(("MX", "MY", "MZ"), M_N, strict=True))
     _write_csv(
         folder / "RigidBodyAttitude_in.csv",

@@ -10,13 +10,9 @@ import math
 
 from pythonfmu.enums import Fmi2Status
 
-from .. import reference as ref
-from ..attitude import dcm
-from ..constants import B0_DIPOLE, MU_EARTH, OMEGA_EARTH, R_EARTH
-from ..field import dipole_axis, dipole_field, eta_m_at
-from ..orbit import Elements, initial_mean_anomaly, propagate
-from ..torque import charge_moment_torque, report_torque
-from ..vec import matvec, norm, tmatvec
+from ..physics.constants import R_EARTH
+from ..physics.reference import PERIOD, TORQUE, TorqueParameters
+from ..physics.torque_unit import ATTITUDE_OUTPUTS, ORBIT_OUTPUTS, OUTPUTS, TorqueUnitModel
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
 
@@ -29,33 +25,33 @@ _PI = math.pi
 
 # Registration order fixes the value references (index in this list): keep it, append only.
 VARIABLES: list[Var] = [
-    param("a", "m", ref.A, "Semi-major axis at t = 0", min=R_EARTH),
-    param("e", "1", ref.E, "Eccentricity, 0 <= e < 1", min=0.0, max=1.0, open_max=True),
-    param("inc", "rad", ref.INC, "Inclination I of the orbit on the equator", min=0.0, max=_PI),
-    param("raan", "rad", ref.RAAN, "Right ascension of the ascending node (Omega)"),
-    param("argp", "rad", ref.ARGP, "Argument of perigee (omega)"),
-    param("f0", "rad", ref.F0, "True anomaly at t = 0"),
-    param("mu", "m3/s2", MU_EARTH, "Earth's gravitational parameter", min=0.0, open_min=True),
-    param("Q", "C", ref.CHARGE, "Electric charge of the satellite"),
-    param("d", "m", ref.D_SHELL, "Diameter of the charged cylindrical shell (axis on body z)", min=0.0),
-    param("h", "m", ref.H_SHELL, "Length of the charged cylindrical shell", min=0.0),
-    param("beta_m", "rad", ref.BETA_M, "Tilt of the dipole axis from Z", min=0.0, max=_PI),
-    param("eta_m0", "rad", ref.ETA_M0, "Right ascension of the geomagnetic equator's node at t = 0"),
-    param("B0", "T.m3", B0_DIPOLE, "Dipole constant l/(4 pi mu0)", min=0.0, open_min=True),
-    param("omega_earth", "rad/s", OMEGA_EARTH, "Earth's rotation rate (dipole and plasma co-rotate)"),
+    param("a", "m", TORQUE.a, "Semi-major axis at t = 0", min=R_EARTH),
+    param("e", "1", TORQUE.e, "Eccentricity, 0 <= e < 1", min=0.0, max=1.0, open_max=True),
+    param("inc", "rad", TORQUE.inc, "Inclination I of the orbit on the equator", min=0.0, max=_PI),
+    param("raan", "rad", TORQUE.raan, "Right ascension of the ascending node (Omega)"),
+    param("argp", "rad", TORQUE.argp, "Argument of perigee (omega)"),
+    param("f0", "rad", TORQUE.f0, "True anomaly at t = 0"),
+    param("mu", "m3/s2", TORQUE.mu, "Earth's gravitational parameter", min=0.0, open_min=True),
+    param("Q", "C", TORQUE.Q, "Electric charge of the satellite"),
+    param("d", "m", TORQUE.d, "Diameter of the charged cylindrical shell (axis on body z)", min=0.0),
+    param("h", "m", TORQUE.h, "Length of the charged cylindrical shell", min=0.0),
+    param("beta_m", "rad", TORQUE.beta_m, "Tilt of the dipole axis from Z", min=0.0, max=_PI),
+    param("eta_m0", "rad", TORQUE.eta_m0, "Right ascension of the geomagnetic equator's node at t = 0"),
+    param("B0", "T.m3", TORQUE.B0, "Dipole constant l/(4 pi mu0)", min=0.0, open_min=True),
+    param("omega_earth", "rad/s", TORQUE.omega_earth, "Earth's rotation rate (dipole and plasma co-rotate)"),
     Var(
         "torque_model",
         "parameter",
         "",
         "1: the report's model (50)-(52); 2: charge-moment model",
-        1,
+        TORQUE.torque_model,
         type="Integer",
         min=1,
         max=2,
     ),
-    param("cx", "m", 0.0, "Charge centre offset from the centre of mass, body x (model 2)"),
-    param("cy", "m", 0.0, "Charge centre offset from the centre of mass, body y (model 2)"),
-    param("cz", "m", 0.0, "Charge centre offset from the centre of mass, body z (model 2)"),
+    param("cx", "m", TORQUE.cx, "Charge centre offset from the centre of mass, body x (model 2)"),
+    param("cy", "m", TORQUE.cy, "Charge centre offset from the centre of mass, body y (model 2)"),
+    param("cz", "m", TORQUE.cz, "Charge centre offset from the centre of mass, body z (model 2)"),
     inp("q1", "1", 0.0, "Attitude quaternion of B relative to N, vector part x"),
     inp("q2", "1", 0.0, "Attitude quaternion, vector part y"),
     inp("q3", "1", 0.0, "Attitude quaternion, vector part z"),
@@ -90,15 +86,14 @@ _STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")
 _OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
-_ATTITUDE_OUTPUTS = ("Mx", "My", "Mz", "MX", "MY", "MZ", "Bx", "By", "Bz")  # need the inputs
-_ORBIT_OUTPUTS = ("BX", "BY", "BZ", "B", "X", "Y", "Z", "VX", "VY", "VZ", "f", "r")
+assert _OUTPUTS == OUTPUTS, "the FMU's outputs are the pipeline's, in order"
 QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
 
 DESCRIPTION = (
     "Orbit (Kepler), tilted-dipole geomagnetic field and the electric (Lorentz) torque on a "
     "charged satellite, after Bento, Orlando & Zanardi (INPE 2009), as an FMI 2.0 CS unit."
 )
-DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": ref.PERIOD, "stepSize": 1.0}
+DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": PERIOD, "stepSize": 1.0}
 
 
 def parameter_errors(values: dict[str, float]) -> list[str]:
@@ -165,7 +160,7 @@ class LorentzTorque(GuardedSlave):
         if not errors:
             # The parameters' scale can overflow the field or the orbit (e.g. B0 = 1e308).
             self._evaluate()
-            bad = [n for n in _ORBIT_OUTPUTS if not math.isfinite(self._values[n])]
+            bad = [n for n in ORBIT_OUTPUTS if not math.isfinite(self._values[n])]
             if bad:
                 errors.append(
                     f"the parameters give a non-finite {', '.join(bad)} at t = {self._t!r} s "
@@ -218,8 +213,7 @@ class LorentzTorque(GuardedSlave):
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
         self._valid = not errors
         if self._valid:
-            self._elements = Elements(self.a, self.e, self.inc, self.raan, self.argp, self.f0, self.mu)
-            self._M0 = initial_mean_anomaly(self._elements)
+            self._model = TorqueUnitModel(TorqueParameters(**{n: getattr(self, n) for n in _PARAMS}))
         self._params_changed = False
         self._orbit_t = None
         return errors
@@ -234,19 +228,15 @@ class LorentzTorque(GuardedSlave):
             return
         t = self._t
         if self._orbit_t != t:
-            st = propagate(self._elements, t, self._M0)
-            k_m = dipole_axis(self.beta_m, eta_m_at(self.eta_m0, self.omega_earth, t))
-            self._orbit = st
-            self._B_N = dipole_field(st.i_o, st.r, k_m, self.B0)
+            self._orbit = self._model.orbit(t)
             self._orbit_t = t
-        st, B_N = self._orbit, self._B_N
-        self._values.update(zip(_ORBIT_OUTPUTS, (*B_N, norm(B_N), *st.r_N, *st.v_N, st.f, st.r), strict=True))
+        st, B_N = self._orbit
+        self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(st, B_N), strict=True))
         why = self._input_problem()
         if why:
             self._reject(why)
             return
         q = (self.q1, self.q2, self.q3, self.q4)
-        w_B = (self.wx, self.wy, self.wz)
         qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
         if abs(qn - 1.0) > QUAT_NORM_TOL and not self._warned_norm:
             self._warned_norm = True
@@ -255,28 +245,13 @@ class LorentzTorque(GuardedSlave):
                 "it is normalized (logged once)",
                 Fmi2Status.warning,
             )
-        A = dcm((q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn))
-        if self.torque_model == 1:
-            M_B = report_torque(A, w_B, B_N, st.r, self.Q, self.d, self.h, self.B0, self.omega_earth)
-        else:
-            M_B = charge_moment_torque(
-                A,
-                w_B,
-                st.r_N,
-                st.v_N,
-                B_N,
-                self.Q,
-                self.d,
-                self.h,
-                self.omega_earth,
-                (self.cx, self.cy, self.cz),
-            )
-        values = (*M_B, *tmatvec(A, M_B), *matvec(A, B_N))
+        q_unit = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
+        values = self._model.attitude_outputs(q_unit, (self.wx, self.wy, self.wz), st, B_N)
         if not all(math.isfinite(x) for x in values):
             self._reject(f"non-finite torque at t = {t!r} s (check Q, d, h)")
             return
         self._input_error = ""
-        self._values.update(zip(_ATTITUDE_OUTPUTS, values, strict=True))
+        self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))
 
     def _input_problem(self) -> str:
         """Why the current inputs cannot give a torque ("" if they can)."""

@@ -70,7 +70,10 @@ def complete(
     """The completed modelDescription as text; ``variables`` in registration order."""
     root = ET.fromstring(xml_text)
     root.set("description", description)
-    scalars = root.find("ModelVariables").findall("ScalarVariable")
+    model_variables = root.find("ModelVariables")
+    if model_variables is None:
+        raise RuntimeError("the modelDescription has no ModelVariables")
+    scalars = model_variables.findall("ScalarVariable")
     names = [sv.get("name") for sv in scalars]
     if names != [v.name for v in variables]:
         raise RuntimeError(f"variable order differs from the table: {names}")

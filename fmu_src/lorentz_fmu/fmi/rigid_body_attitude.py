@@ -10,15 +10,15 @@ import math
 
 from pythonfmu.enums import Fmi2Status
 
-from .. import reference as ref
-from ..attitude import (
+from ..physics.attitude import (
     STATE_NAMES,
     angular_momentum_N,
     kinetic_energy,
     project_unit_quaternion,
     rigid_body_rhs,
 )
-from ..integrate import advance
+from ..physics.integrate import advance
+from ..physics.reference import ATTITUDE
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
 
@@ -29,26 +29,26 @@ _POS = {"min": 0.0, "open_min": True}
 
 # Registration order fixes the value references (index in this list): keep it, append only.
 VARIABLES: list[Var] = [
-    param("Ix", "kg.m2", ref.INERTIA[0], "Principal moment of inertia about body x", **_POS),
-    param("Iy", "kg.m2", ref.INERTIA[1], "Principal moment of inertia about body y", **_POS),
-    param("Iz", "kg.m2", ref.INERTIA[2], "Principal moment of inertia about body z", **_POS),
-    param("q1_0", "1", ref.Q0[0], "Initial attitude quaternion of B relative to N, vector x"),
-    param("q2_0", "1", ref.Q0[1], "Initial attitude quaternion, vector y"),
-    param("q3_0", "1", ref.Q0[2], "Initial attitude quaternion, vector z"),
-    param("q4_0", "1", ref.Q0[3], "Initial attitude quaternion, scalar part (last)"),
-    param("wx_0", "rad/s", ref.W0[0], "Initial body rate about body x"),
-    param("wy_0", "rad/s", ref.W0[1], "Initial body rate about body y"),
-    param("wz_0", "rad/s", ref.W0[2], "Initial body rate about body z"),
+    param("Ix", "kg.m2", ATTITUDE.Ix, "Principal moment of inertia about body x", **_POS),
+    param("Iy", "kg.m2", ATTITUDE.Iy, "Principal moment of inertia about body y", **_POS),
+    param("Iz", "kg.m2", ATTITUDE.Iz, "Principal moment of inertia about body z", **_POS),
+    param("q1_0", "1", ATTITUDE.q1_0, "Initial attitude quaternion of B relative to N, vector x"),
+    param("q2_0", "1", ATTITUDE.q2_0, "Initial attitude quaternion, vector y"),
+    param("q3_0", "1", ATTITUDE.q3_0, "Initial attitude quaternion, vector z"),
+    param("q4_0", "1", ATTITUDE.q4_0, "Initial attitude quaternion, scalar part (last)"),
+    param("wx_0", "rad/s", ATTITUDE.wx_0, "Initial body rate about body x"),
+    param("wy_0", "rad/s", ATTITUDE.wy_0, "Initial body rate about body y"),
+    param("wz_0", "rad/s", ATTITUDE.wz_0, "Initial body rate about body z"),
     # Below ~100 eps the error estimate is round-off (Hairer I, II.4; scipy uses the same floor).
-    param("rtol", "1", 1e-12, "Relative tolerance of the integrator, >= 1e-14", min=1e-14),
-    param("atol", "1", 1e-12, "Absolute tolerance, on quaternion [1] and rates [rad/s]", **_POS),
-    param("max_step", "s", 10.0, "Largest internal integrator step", **_POS),
+    param("rtol", "1", ATTITUDE.rtol, "Relative tolerance of the integrator, >= 1e-14", min=1e-14),
+    param("atol", "1", ATTITUDE.atol, "Absolute tolerance, on quaternion [1] and rates [rad/s]", **_POS),
+    param("max_step", "s", ATTITUDE.max_step, "Largest internal integrator step", **_POS),
     Var(
         "max_steps",
         "parameter",
         "",
         "Most internal steps in one doStep before it is discarded",
-        100_000,
+        ATTITUDE.max_steps,
         type="Integer",
         min=1,
     ),
@@ -140,7 +140,7 @@ class RigidBodyAttitude(GuardedSlave):
             i = ("HX", "HY", "HZ").index(name)
             return lambda: self._momentum()[i]
         if name == "T_rot":
-            return lambda: kinetic_energy(self._y_now()[4:], self._inertia())
+            return lambda: kinetic_energy(_vec3(self._y_now()[4:]), self._inertia())
         if name == "n_steps":
             return lambda: self._steps
         return lambda: getattr(self, name)
@@ -169,7 +169,10 @@ class RigidBodyAttitude(GuardedSlave):
                 Fmi2Status.discard,
             )
             return False
-        rhs = rigid_body_rhs(self._inertia(), M[0:3], M[3:6], M[6:9], M[9:12], current_time)
+        if self._y is None:
+            raise RuntimeError("no state: initialization did not end")  # the guard prevents it
+        torques = (_vec3(M[0:3]), _vec3(M[3:6]), _vec3(M[6:9]), _vec3(M[9:12]))
+        rhs = rigid_body_rhs(self._inertia(), *torques, current_time)
         res = advance(
             rhs,
             current_time,
@@ -244,4 +247,8 @@ class RigidBodyAttitude(GuardedSlave):
 
     def _momentum(self) -> tuple[float, float, float]:
         y = self._y_now()
-        return angular_momentum_N(tuple(y[:4]), tuple(y[4:]), self._inertia())
+        return angular_momentum_N((y[0], y[1], y[2], y[3]), _vec3(y[4:]), self._inertia())
+
+
+def _vec3(v) -> tuple[float, float, float]:
+    return (v[0], v[1], v[2])

@@ -1,0 +1,76 @@
+"""The reference scenario of MODEL.md, SI: a spin-stabilised drum in a 750 km, 25° orbit.
+
+Illustrative numbers, not a real satellite's data. The FMU parameters default to it.
+Standard library only: this module ships inside the FMUs.
+"""
+
+from dataclasses import dataclass
+
+from .constants import B0_DIPOLE, DEG, MU_EARTH, OMEGA_EARTH
+
+A = 7128137.0  # m, semi-major axis (750 km altitude)
+E = 0.001  # 1, eccentricity
+INC = 25.0 * DEG  # rad, inclination
+RAAN = 30.0 * DEG  # rad, right ascension of the ascending node
+ARGP = 40.0 * DEG  # rad, argument of perigee
+F0 = 10.0 * DEG  # rad, true anomaly at t = 0
+BETA_M = 11.5 * DEG  # rad, dipole tilt from Z
+ETA_M0 = 0.0  # rad, right ascension of the geomagnetic equator's node at t = 0
+INERTIA = (8.5, 9.1, 12.4)  # kg.m2, principal moments Ix, Iy, Iz
+W0 = (0.01, 0.02, 3.56)  # rad/s, initial body rates (34 rpm spin about z)
+Q0 = (0.0, 0.0, 0.0, 1.0)  # 1, initial attitude quaternion, scalar last
+D_SHELL = 1.0  # m, diameter d of the charged cylindrical shell
+H_SHELL = 1.45  # m, length h of the shell
+CHARGE = 1e-6  # C, a realistic charge (studies of the torque's effect raise it on purpose)
+PERIOD = 5989.0  # s, orbital period (2π sqrt(a³/μ) = 5988.6 s)
+
+
+@dataclass(frozen=True)
+class TorqueParameters:
+    """The LorentzTorque unit's parameters, SI, under the FMU's names; the defaults are the
+    reference scenario. One record for the unit's start values, the monolithic reference
+    and the cross-check."""
+
+    a: float = A  # m
+    e: float = E  # 1
+    inc: float = INC  # rad
+    raan: float = RAAN  # rad
+    argp: float = ARGP  # rad
+    f0: float = F0  # rad
+    mu: float = MU_EARTH  # m3/s2
+    Q: float = CHARGE  # C
+    d: float = D_SHELL  # m
+    h: float = H_SHELL  # m
+    beta_m: float = BETA_M  # rad
+    eta_m0: float = ETA_M0  # rad
+    B0: float = B0_DIPOLE  # T.m3
+    omega_earth: float = OMEGA_EARTH  # rad/s
+    torque_model: int = 1  # 1: the report's (50)-(52); 2: charge-moment
+    cx: float = 0.0  # m, charge centre offset, body x (model 2)
+    cy: float = 0.0  # m
+    cz: float = 0.0  # m
+
+
+@dataclass(frozen=True)
+class AttitudeParameters:
+    """The RigidBodyAttitude unit's parameters, SI, under the FMU's names; the defaults are
+    the reference scenario's body and the integrator's default tolerances."""
+
+    Ix: float = INERTIA[0]  # kg.m2
+    Iy: float = INERTIA[1]  # kg.m2
+    Iz: float = INERTIA[2]  # kg.m2
+    q1_0: float = Q0[0]  # 1
+    q2_0: float = Q0[1]  # 1
+    q3_0: float = Q0[2]  # 1
+    q4_0: float = Q0[3]  # 1
+    wx_0: float = W0[0]  # rad/s
+    wy_0: float = W0[1]  # rad/s
+    wz_0: float = W0[2]  # rad/s
+    rtol: float = 1e-12  # 1
+    atol: float = 1e-12  # 1 (quaternion) and rad/s (rates)
+    max_step: float = 10.0  # s
+    max_steps: int = 100_000  # internal steps per doStep
+
+
+TORQUE = TorqueParameters()
+ATTITUDE = AttitudeParameters()
