@@ -19,10 +19,10 @@ import tempfile
 import time
 
 import numpy as np
-from lorentz_fmu.accuracy import state_row, torque_effect_error
 from lorentz_fmu.build import Unit, build_unit
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.monolithic import simulate_monolithic
+from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
+from lorentz_fmu.verification.monolithic import simulate_monolithic
 
 COLS = [f"attitude.{v}" for v in STATE_OUTPUTS]
 RUNS = [

@@ -16,10 +16,10 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from lorentz_fmu.accuracy import state_row, torque_effect_error
 from lorentz_fmu.build import ensure_built
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.monolithic import STATE, simulate_monolithic
+from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
+from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
 STEPS = (0.4, 0.2, 0.1, 0.05, 0.025)
 

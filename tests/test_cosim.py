@@ -4,10 +4,10 @@ monolithic reference and a conservation law (MODEL.md, reading 4)."""
 import numpy as np
 import pytest
 from fmpy.util import write_csv
-from lorentz_fmu.accuracy import state_row, torque_effect_error
 from lorentz_fmu.cosim import STATE_OUTPUTS, Connection, CoSimulationError, coupling, simulate
-from lorentz_fmu.monolithic import STATE, simulate_monolithic, torque_function
 from lorentz_fmu.units import FmuUnit
+from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
+from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic, torque_function
 
 STATE_COLS = [f"attitude.{v}" for v in STATE_OUTPUTS]
 
@@ -144,10 +144,10 @@ def test_coupling_error_is_first_order_and_smaller_in_the_equatorial_frame(fmu_d
 MONOLITHIC_ENERGY_TOL = 1e-10  # relative, at rtol = atol = 1e-12 over an orbit
 
 
-def test_report_torque_does_no_work_when_the_earth_does_not_turn(units):
+@pytest.mark.parametrize("stop", [1500.0, pytest.param(5989.0, marks=pytest.mark.slow, id="one orbit")])
+def test_report_torque_does_no_work_when_the_earth_does_not_turn(units, stop):
     # Reading 4: with omega_earth = 0 the torque W × (S β_B) is perpendicular to W.
     params = {"Q": 1.0, "torque_model": 1, "omega_earth": 0.0}
-    stop = 5989.0
     t = np.linspace(0.0, stop, 7)
     mono = simulate_monolithic(t, params)
     w = np.column_stack([mono[n] for n in STATE[4:]])
@@ -171,6 +171,6 @@ def test_report_torque_does_no_work_when_the_earth_does_not_turn(units):
         return dT, dH
 
     (dT_coarse, dH_coarse), (dT_fine, dH_fine) = drifts(0.4), drifts(0.2)
-    assert dH_fine > 1e-3  # the angular momentum does change
+    assert dH_fine > 1e-3 * stop / 5989.0  # the angular momentum does change (5e-3 over an orbit)
     assert dT_fine <= 1e-4 * dH_fine and dT_coarse <= 1e-4 * dH_coarse
     assert dT_fine < dT_coarse  # the held torque's work is a coupling error: it shrinks with the step

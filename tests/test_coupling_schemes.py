@@ -5,9 +5,9 @@ import functools
 
 import numpy as np
 import pytest
-from lorentz_fmu.accuracy import state_row, torque_effect_error
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.monolithic import simulate_monolithic
+from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
+from lorentz_fmu.verification.monolithic import simulate_monolithic
 
 COLS = [f"attitude.{v}" for v in STATE_OUTPUTS]
 
@@ -73,8 +73,10 @@ def test_predictor_corrector_beats_the_zero_order_hold_tenfold(units):
 TARGET_AT_0_1_S = 0.005  # issue 6: at most 0.5% of the torque's effect over one orbit at h = 0.1 s
 
 
-def test_accuracy_target_over_one_orbit_at_a_tenth_of_a_second(units):
-    (err,) = errors(units, "predictor-corrector", "equatorial", (0.1,), stop=5989.0)
+@pytest.mark.parametrize("stop", [600.0, pytest.param(5989.0, marks=pytest.mark.slow, id="one orbit")])
+def test_accuracy_target_at_a_tenth_of_a_second(units, stop):
+    # The target is stated over one orbit (slow); the default run holds a tenth of it to it.
+    (err,) = errors(units, "predictor-corrector", "equatorial", (0.1,), stop=stop)
     assert err <= TARGET_AT_0_1_S
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from fmpy import simulate_fmu
 from fmpy.util import read_csv
-from lorentz_fmu.crosscheck import write_cross_check
+from lorentz_fmu.verification.crosscheck import write_cross_check
 
 
 @pytest.fixture(scope="module")

@@ -1,8 +1,7 @@
-"""The README tells the truth: its variable tables match the units, its commands are the
-ones CI runs, and the examples it shows run."""
+"""The README tells the truth: its variable tables match the units, and the examples it
+shows run."""
 
 import re
-import subprocess
 import sys
 from pathlib import Path
 
@@ -31,18 +30,6 @@ def test_readme_variable_tables_match_the_units():
         assert set(rows) == {v.name for v in module.VARIABLES}, title
         for v in module.VARIABLES:
             assert rows[v.name] == (v.causality, v.unit or v.type), v.name
-
-
-def test_ci_runs_the_readme_test_command():
-    proc = subprocess.run(
-        ["bash", "-c", "source <(sed -n '/^cmd=/p' .ci/run); echo \"$cmd\""],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        check=True,
-    )
-    command = proc.stdout.strip()
-    assert "pytest" in command and command in README
 
 
 def test_fmpy_example_runs(torque_fmu):

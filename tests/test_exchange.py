@@ -8,8 +8,8 @@ import fmpy
 import numpy as np
 import pytest
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.monolithic import STATE, simulate_monolithic
 from lorentz_fmu.ssp import load_ssp, write_ssp
+from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 from lxml import etree
 
 SCHEMAS = Path(fmpy.__file__).parent / "ssp" / "schema"
@@ -51,7 +51,10 @@ def test_our_driver_runs_the_ssp_as_it_runs_the_reference_scenario(fmu_dir, tmp_
         assert np.array_equal(from_ssp[c], direct[c])
 
 
-libcosim = pytest.importorskip("libcosimpy")
+@pytest.fixture(scope="module")
+def libcosim():
+    """libcosimpy, or a skip of the libcosim tests only (the SSP tests above need none)."""
+    return pytest.importorskip("libcosimpy")
 
 
 def final_states(fmu_dir, tmp_path, stop, steps):
@@ -82,7 +85,7 @@ def final_states(fmu_dir, tmp_path, stop, steps):
 ENGINE_AGREEMENT_TOL = 1e-10  # same algorithm, same units: only round-off may differ
 
 
-def test_libcosim_agrees_with_our_jacobi_and_both_engines_converge(fmu_dir, tmp_path):
+def test_libcosim_agrees_with_our_jacobi_and_both_engines_converge(libcosim, fmu_dir, tmp_path):
     stop, steps = 60.0, (0.2, 0.1, 0.05)
     t = np.array([0.0, stop])
     ref = simulate_monolithic(t, {"Q": 1.0})

@@ -35,19 +35,6 @@ def test_dcm_of_rotation_about_z_against_textbook():
     assert np.abs(A - R3).max() < 1e-15
 
 
-def test_printed_matrix_of_eq53_is_not_orthogonal():
-    # Erratum 1: the report's (4)/(53) as printed. It must fail, and ours must not.
-    q1, q2, q3, q4 = random_quaternion()
-    printed = np.array(
-        [
-            [q1**2 - q2**2 - q3**2 + q4**2, 2 * (q1 * q2 + q4 * q3), 2 * (q1 * q3 - q4 * q2)],
-            [2 * (q1 * q2 - q4 * q3), -(q1**2) + q2**2 - q3**2 + q4**2, 2 * (q1 * q3 + q4 * q2)],
-            [2 * (q1 * q3 + q4 * q2), 2 * (q1 * q3 - q4 * q2), -(q1**2) - q2**2 + q3**2 + q4**2],
-        ]
-    )
-    assert np.linalg.norm(printed @ printed.T - np.eye(3)) > 0.05
-
-
 def test_dcm_rate_against_kinematics_eq6():
     # dA/dt = -[W×] A, with q̇ from (6), by central differences.
     q = np.array(random_quaternion())

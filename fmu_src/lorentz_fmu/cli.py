@@ -135,7 +135,7 @@ def _cmd_host_env(args: argparse.Namespace) -> int:
 
 def _cmd_cross_check(args: argparse.Namespace) -> int:
     from .build import ensure_built
-    from .crosscheck import write_cross_check
+    from .verification.crosscheck import write_cross_check
 
     ensure_built(args.build_dir)
     for folder in write_cross_check(args.build_dir, args.out):

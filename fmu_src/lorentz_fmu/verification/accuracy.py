@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .physics.attitude import STATE_NAMES
+from ..physics.attitude import STATE_NAMES
 
 
 def torque_effect_error(cosim: np.ndarray, reference: np.ndarray, torque_free: np.ndarray) -> float:

@@ -17,13 +17,13 @@ from pathlib import Path
 import numpy as np
 from fmpy import read_model_description
 
-from . import __version__
+from .. import __version__
+from ..physics.attitude import STATE_NAMES, dcm
+from ..physics.reference import TorqueParameters
+from ..physics.torque_unit import OUTPUTS as TORQUE_UNIT_OUTPUTS
+from ..physics.torque_unit import TorqueUnitModel
+from ..units import FmuUnit
 from .monolithic import ATTITUDE_DEFAULTS, STATE, simulate_monolithic
-from .physics.attitude import STATE_NAMES, dcm
-from .physics.reference import TorqueParameters
-from .physics.torque_unit import OUTPUTS as TORQUE_UNIT_OUTPUTS
-from .physics.torque_unit import TorqueUnitModel
-from .units import FmuUnit
 
 TORQUE_OUTPUTS = TORQUE_UNIT_OUTPUTS
 ATTITUDE_OUTPUTS = (*STATE, "HX", "HY", "HZ", "T_rot")

@@ -13,9 +13,9 @@ from dataclasses import asdict
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .physics.attitude import STATE_NAMES, euler_rate, quat_rate
-from .physics.reference import AttitudeParameters, TorqueParameters
-from .physics.torque_unit import TorqueUnitModel, torque_parameters
+from ..physics.attitude import STATE_NAMES, euler_rate, quat_rate
+from ..physics.reference import AttitudeParameters, TorqueParameters
+from ..physics.torque_unit import TorqueUnitModel, torque_parameters
 
 STATE = STATE_NAMES
 TORQUE_DEFAULTS = asdict(TorqueParameters())
