@@ -1,5 +1,5 @@
-"""The README tells the truth: its variable tables match the units, and the examples it
-shows run."""
+"""The docs tell the truth: the variable tables of docs/variables.md match the units, and the
+examples they show run."""
 
 import re
 import sys
@@ -9,12 +9,12 @@ import numpy as np
 from lorentz_fmu.fmi import lorentz_torque, rigid_body_attitude
 
 ROOT = Path(__file__).resolve().parents[1]
-README = (ROOT / "README.md").read_text()
+VARIABLES_DOC = (ROOT / "docs" / "variables.md").read_text()
 
 
 def table_rows(title: str) -> dict[str, tuple[str, str]]:
-    """name -> (causality, unit) from the README table under '#### title'."""
-    lines = README.split(f"#### {title}\n", 1)[1].strip().splitlines()
+    """name -> (causality, unit) from the table under '### title' in docs/variables.md."""
+    lines = VARIABLES_DOC.split(f"### {title}\n", 1)[1].strip().splitlines()
     table = [ln for ln in lines[: next(i for i, ln in enumerate(lines) if not ln.startswith("|"))]]
     rows = {}
     for line in table[2:]:
@@ -24,7 +24,7 @@ def table_rows(title: str) -> dict[str, tuple[str, str]]:
     return rows
 
 
-def test_readme_variable_tables_match_the_units():
+def test_variable_tables_of_the_docs_match_the_units():
     for title, module in [("LorentzTorque", lorentz_torque), ("RigidBodyAttitude", rigid_body_attitude)]:
         rows = table_rows(title)
         assert set(rows) == {v.name for v in module.VARIABLES}, title
