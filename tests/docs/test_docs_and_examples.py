@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 from lorentz_fmu.fmi import lorentz_torque, rigid_body_attitude
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 VARIABLES_DOC = (ROOT / "docs" / "variables.md").read_text()
 
 
