@@ -120,9 +120,10 @@ _HOLDS: dict[str, int] = {}
 
 
 @contextlib.contextmanager
-def build_lock(out_dir: Path | str) -> Iterator[bool]:
+def build_lock(out_dir: Path | str, wait: bool = True) -> Iterator[bool]:
     """Hold the exclusive build lock of out_dir (created if missing); yields True if
     another process held it and this one had to wait (the folder may be current now).
+    With wait=False, raises BlockingIOError instead of waiting.
 
     The lock is an ``flock`` on the folder itself and is released by the kernel when
     the process ends, however it ends. Re-entrant within one process.
@@ -144,6 +145,8 @@ def build_lock(out_dir: Path | str) -> Iterator[bool]:
             try:
                 fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
             except BlockingIOError:
+                if not wait:
+                    raise
                 waited = True
                 fcntl.flock(fd, fcntl.LOCK_EX)
             _HOLDS[key] = 1
@@ -161,6 +164,13 @@ def _remove_stale_work(out_dir: Path) -> None:
     # exists, so any work folder seen now was left by a killed build.
     for stale in out_dir.glob(WORK_PREFIX + "*"):
         shutil.rmtree(stale, ignore_errors=True)
+
+
+def _tidy(out_dir: Path) -> None:
+    """Remove what killed builds left in out_dir, unless a build is running there now."""
+    if any(out_dir.glob(WORK_PREFIX + "*")):
+        with contextlib.suppress(BlockingIOError), build_lock(out_dir, wait=False):
+            pass  # taking the lock removes them
 
 
 @contextlib.contextmanager
@@ -372,6 +382,7 @@ def ensure_built(out_dir: Path | str = DEFAULT_OUT) -> bool:
     out_dir = Path(out_dir)
     digest = source_digest()
     if why_not_built(out_dir, digest) is None:
+        _tidy(out_dir)
         return False
     with build_lock(out_dir):
         if why_not_built(out_dir, digest) is None:  # built by the process we waited for

@@ -12,7 +12,7 @@ import shutil
 from dataclasses import dataclass
 from pathlib import Path
 
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -22,6 +22,8 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     fmi2True,
 )
+
+from .extraction import unzip_dir_for
 
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
@@ -53,7 +55,7 @@ class FmuUnit:
         self.instance_name = instance_name
         self.model_description = read_model_description(str(self.path))
         self._owns_dir = unzip_dir is None
-        self.unzip_dir = str(unzip_dir) if unzip_dir is not None else extract(str(self.path))
+        self.unzip_dir = unzip_dir_for(self.path, unzip_dir)  # pythonfmu-safe path, or a clear error
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages: list[LogRecord] = []
         self._callbacks = fmi2CallbackFunctions()
