@@ -101,8 +101,9 @@ def _check_resources(fmu: Path, unzip_dir: Path) -> None:
     try:
         module = loader.read_text().strip()
     except (OSError, UnicodeDecodeError) as exc:
+        why = getattr(exc, "strerror", None) or exc
         raise ExtractionPathError(
-            f"{fmu.name}: {loader} cannot be read ({exc}); pythonfmu needs it to load the unit"
+            f"{fmu.name}: {loader} cannot be read ({why}); pythonfmu needs it to load the unit"
         ) from None
     if not (unzip_dir / "resources" / f"{module}.py").is_file():
         raise ExtractionPathError(

@@ -237,3 +237,205 @@ def test_a_killed_build_never_leaves_an_accepted_broken_artefact(tmp_path):
 @pytest.mark.slow
 def test_a_killed_build_never_leaves_an_accepted_broken_artefact_soak(tmp_path):
     _kill_builds(tmp_path / "out", trials=100, seed=90)
+
+
+# --- extraction under any temp path ------------------------------------------------------
+# Folder names whose resource URI pythonfmu 0.7.0 mis-reads (fmpy percent-encodes them).
+UNSAFE = ["tmpü", "tmp%41", "tmp#1", "tmp?1"]
+UNSAFE_MORE = ["tmp+1", "tmp@1", "tmp,1", "tmp;1", "tmp=1", "tmp'1", "tmp\u00a0nbsp", "日本"]
+
+_STEP_TORQUE = """
+    import sys
+    from lorentz_fmu.units import FmuUnit
+    with FmuUnit(sys.argv[1], "torque", None if len(sys.argv) < 3 else sys.argv[2]) as u:
+        u.initialize(0.0)
+        assert u.do_step(0.0, 1.0) == 0, u.problems()
+        print(*(repr(x) for x in u.get(["MX", "MY", "MZ", "B"])))
+"""
+
+
+@pytest.fixture(scope="module")
+def torque_reference(torque_fmu) -> str:
+    """The torque unit's outputs after one step, extracted under the ordinary temp dir."""
+    proc = run_child(_STEP_TORQUE, str(torque_fmu))
+    assert proc.returncode == 0, proc.stderr
+    return proc.stdout
+
+
+@pytest.mark.parametrize("name", UNSAFE)
+def test_fmu_unit_runs_with_an_unsafe_temp_dir(tmp_path, torque_fmu, torque_reference, name):
+    tmp = tmp_path / name
+    tmp.mkdir()
+    proc = run_child(_STEP_TORQUE, str(torque_fmu), env={"TMPDIR": str(tmp)})
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])  # was -11 (SIGSEGV)
+    assert proc.stdout == torque_reference  # the same numbers, bit for bit
+    assert list(tmp.iterdir()) == []  # it extracted elsewhere and removed that at close
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", UNSAFE_MORE)
+def test_fmu_unit_runs_with_an_unsafe_temp_dir_more(tmp_path, torque_fmu, torque_reference, name):
+    test_fmu_unit_runs_with_an_unsafe_temp_dir(tmp_path, torque_fmu, torque_reference, name)
+
+
+def test_simulate_runs_with_an_unsafe_temp_dir(tmp_path, fmu_dir):
+    def simulate(tmpdir: Path, out: Path) -> str:
+        cmd = [
+            sys.executable,
+            "-m",
+            "lorentz_fmu.cli",
+            "simulate",
+            str(ROOT / "examples/reference_spinner.toml"),
+        ]
+        cmd += ["--build-dir", str(fmu_dir), "--stop", "1", "--out", str(out)]
+        proc = subprocess.run(
+            cmd, capture_output=True, text=True, timeout=300, env={**os.environ, "TMPDIR": str(tmpdir)}
+        )
+        assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
+        return out.read_text()
+
+    (tmp_path / "plain").mkdir()
+    (tmp_path / "tmpü").mkdir()
+    ref = simulate(tmp_path / "plain", tmp_path / "plain.csv")
+    assert simulate(tmp_path / "tmpü", tmp_path / "unsafe.csv") == ref
+
+
+_REFUSE = """
+    import sys
+    from lorentz_fmu.units import FmuUnit
+    try:
+        FmuUnit(sys.argv[1], "torque", sys.argv[2])
+    except ValueError as exc:  # ExtractionPathError; the CLI reports a ValueError in one line
+        print(type(exc).__name__, exc)
+"""
+
+
+def test_fmu_unit_refuses_an_unsafe_unzip_dir_with_a_message(tmp_path, torque_fmu):
+    target = tmp_path / "tmpü" / "torque"
+    zipfile.ZipFile(torque_fmu).extractall(target)
+    proc = run_child(_REFUSE, str(torque_fmu), str(target))
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])  # was -11 (SIGSEGV)
+    assert proc.stdout.startswith("ExtractionPathError")
+    assert str(target) in proc.stdout and "'ü'" in proc.stdout and "pythonfmu" in proc.stdout
+
+
+def test_fmu_unit_refuses_resources_without_the_loader_file(tmp_path, torque_fmu):
+    target = tmp_path / "torque"
+    zipfile.ZipFile(torque_fmu).extractall(target)
+    (target / "resources" / "slavemodule.txt").unlink()
+    proc = run_child(_REFUSE, str(torque_fmu), str(target))
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])  # was -11 (SIGSEGV)
+    assert proc.stdout.startswith("ExtractionPathError") and "slavemodule.txt" in proc.stdout
+
+
+def test_fmpy_simulate_fmu_runs_from_extract_fmu_with_an_unsafe_temp_dir(tmp_path, torque_fmu):
+    # The recipe the README gives for plain fmpy: extract with lorentz_fmu, pass the folder.
+    tmp = tmp_path / "tmpü"
+    tmp.mkdir()
+    probe = """
+        import shutil, sys, fmpy
+        from lorentz_fmu.extraction import extract_fmu
+        folder = extract_fmu(sys.argv[1])
+        try:
+            res = fmpy.simulate_fmu(folder, stop_time=1.0, output_interval=0.5, output=["B"])
+        finally:
+            shutil.rmtree(folder)
+        print(repr(float(res["B"][-1])))
+    """
+    proc = run_child(probe, str(torque_fmu), env={"TMPDIR": str(tmp)})
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
+    b = float(proc.stdout)
+    assert 1e-6 < b < 1e-4  # T: a geomagnetic field magnitude at 750 km (about 25 µT)
+
+
+# --- what pythonfmu 0.7.0's binary does with a resource location -------------------------
+_INSTANTIATE = """
+    import sys
+    from ctypes import byref
+    from fmpy import read_model_description
+    from fmpy.fmi1 import calloc, free
+    from fmpy.fmi2 import (FMU2Slave, fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE,
+                           fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CoSimulation)
+    unzip, location = sys.argv[1], sys.argv[2]
+    md = read_model_description(unzip + "/modelDescription.xml")
+    s = FMU2Slave(guid=md.guid, unzipDirectory=unzip, modelIdentifier=md.coSimulation.modelIdentifier,
+                  instanceName="probe")
+    cb = fmi2CallbackFunctions()
+    cb.logger = fmi2CallbackLoggerTYPE(lambda *a: None)
+    cb.allocateMemory = fmi2CallbackAllocateMemoryTYPE(calloc)
+    cb.freeMemory = fmi2CallbackFreeMemoryTYPE(free)
+    arg = None if location == "NULL" else location.encode()
+    c = s.fmi2Instantiate(b"probe", fmi2CoSimulation, md.guid.encode(), arg, byref(cb), 0, 1)
+    print("instantiated" if c else "NULL")
+    if c:
+        s.fmi2FreeInstance(c)
+"""
+
+
+def _instantiate(unzip: Path, location: str) -> str:
+    proc = run_child(_INSTANTIATE, str(unzip), location)
+    if proc.returncode < 0:
+        return signal.Signals(-proc.returncode).name
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return proc.stdout.strip()
+
+
+@pytest.fixture(scope="module")
+def unzipped(tmp_path_factory, torque_fmu) -> Path:
+    target = tmp_path_factory.mktemp("unzipped") / "torque"
+    zipfile.ZipFile(torque_fmu).extractall(target)
+    return target
+
+
+# What the README states: pythonfmu 0.7.0 deletes "file://", decodes "%20" and nothing else,
+# and crashes (SIGSEGV, or SIGABRT for NULL) when the folder it gets has no loader file.
+LOCATIONS = {
+    "file URI": ("file://{r}", "instantiated"),
+    "plain path": ("{r}", "instantiated"),
+    "trailing slash": ("file://{r}/", "instantiated"),
+    "NULL": ("NULL", "SIGABRT"),
+    "empty": ("", "SIGSEGV"),
+    "missing folder": ("file:///nonexistent/resources", "SIGSEGV"),
+    "folder without resources": ("file://{u}", "SIGSEGV"),
+    "file://localhost": ("file://localhost{r}", "SIGSEGV"),
+    "file:/ form": ("file:{r}", "SIGSEGV"),
+    "percent-encoded letters": ("file://{r_pct}", "SIGSEGV"),
+}
+DEFAULT_LOCATIONS = ["file URI", "empty", "percent-encoded letters"]
+
+
+def _location(unzip: Path, template: str) -> str:
+    r = str(unzip / "resources")
+    return template.format(r=r, u=unzip.parent, r_pct=r.replace("r", "%72"))
+
+
+@pytest.mark.parametrize("case", DEFAULT_LOCATIONS)
+def test_pythonfmu_resource_location_handling(unzipped, case):
+    template, expected = LOCATIONS[case]
+    assert _instantiate(unzipped, _location(unzipped, template)) == expected
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [c for c in LOCATIONS if c not in DEFAULT_LOCATIONS])
+def test_pythonfmu_resource_location_handling_all(unzipped, case):
+    test_pythonfmu_resource_location_handling(unzipped, case)
+
+
+def _check_unsafe_reason_against_the_binary(tmp_path: Path, torque_fmu: Path, name: str) -> None:
+    from lorentz_fmu.extraction import resource_uri, unsafe_reason
+
+    target = tmp_path / name / "torque"
+    zipfile.ZipFile(torque_fmu).extractall(target)
+    outcome = _instantiate(target, resource_uri(target))  # fmpy's URI for that folder
+    assert (outcome == "instantiated") == (unsafe_reason(target) is None), outcome
+
+
+@pytest.mark.parametrize("name", ["plain-name_1.x~", "a b", "tmpü"])
+def test_unsafe_reason_agrees_with_the_binary(tmp_path, torque_fmu, name):
+    _check_unsafe_reason_against_the_binary(tmp_path, torque_fmu, name)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", [*UNSAFE, *UNSAFE_MORE, "x%20y"])
+def test_unsafe_reason_agrees_with_the_binary_more(tmp_path, torque_fmu, name):
+    _check_unsafe_reason_against_the_binary(tmp_path, torque_fmu, name)
