@@ -86,13 +86,32 @@ def safe_folder() -> Path:
     )
 
 
-def _made_by_pythonfmu(fmu: Path) -> bool:
+def _description(fmu: Path) -> ET.Element | None:
     try:
         with zipfile.ZipFile(fmu) as z:
-            root = ET.fromstring(z.read("modelDescription.xml"))
+            return ET.fromstring(z.read("modelDescription.xml"))
     except (OSError, KeyError, zipfile.BadZipFile, ET.ParseError):
-        return False  # fmpy reports an unreadable FMU itself
-    return (root.get("generationTool") or "").startswith("PythonFMU")
+        return None  # fmpy reports an unreadable FMU itself
+
+
+def _made_by_pythonfmu(fmu: Path) -> bool:
+    root = _description(fmu)
+    return root is not None and (root.get("generationTool") or "").startswith("PythonFMU")
+
+
+def _check_same_fmu(fmu: Path, unzip_dir: Path) -> None:
+    # pythonfmu checks no GUID: another FMU's folder would silently run that other unit.
+    try:
+        theirs = ET.parse(unzip_dir / "modelDescription.xml").getroot().get("guid")
+    except (OSError, ET.ParseError):
+        return  # fmpy reports a folder that is no FMU when it loads the binary
+    root = _description(fmu)
+    ours = root.get("guid") if root is not None else None
+    if ours is not None and theirs != ours:
+        raise ExtractionPathError(
+            f"{fmu.name}: {unzip_dir} holds another FMU (guid {theirs}, not {ours}); "
+            f"extract {fmu} there or leave unzip_dir unset"
+        )
 
 
 def _check_resources(fmu: Path, unzip_dir: Path) -> None:
@@ -139,6 +158,7 @@ def unzip_dir_for(fmu: str | Path, unzip_dir: str | Path | None = None) -> str:
     fmu = Path(fmu)
     if unzip_dir is not None:
         folder = Path(os.path.abspath(unzip_dir))
+        _check_same_fmu(fmu, folder)
         if _made_by_pythonfmu(fmu):
             reason = unsafe_reason(folder)
             if reason:

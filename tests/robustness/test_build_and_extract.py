@@ -328,6 +328,17 @@ def test_fmu_unit_refuses_resources_without_the_loader_file(tmp_path, torque_fmu
     assert proc.stdout.startswith("ExtractionPathError") and "slavemodule.txt" in proc.stdout
 
 
+def test_fmu_unit_refuses_another_builds_folder(tmp_path, torque_fmu):
+    # Another build of the same unit (an older extraction, say) has the same binary name,
+    # so fmpy loads it, and pythonfmu checks no GUID: it would run that build's physics.
+    other = build.build_unit(build.UNITS[0], tmp_path / "other")
+    target = tmp_path / "other-torque"
+    zipfile.ZipFile(other).extractall(target)
+    proc = run_child(_REFUSE, str(torque_fmu), str(target))
+    assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])
+    assert proc.stdout.startswith("ExtractionPathError") and "another FMU" in proc.stdout
+
+
 def test_fmpy_simulate_fmu_runs_from_extract_fmu_with_an_unsafe_temp_dir(tmp_path, torque_fmu):
     # The recipe the README gives for plain fmpy: extract with lorentz_fmu, pass the folder.
     tmp = tmp_path / "tmpü"
