@@ -432,6 +432,40 @@ def test_pythonfmu_resource_location_handling_all(unzipped, case):
     test_pythonfmu_resource_location_handling(unzipped, case)
 
 
+def _broken_copy(unzipped: Path, tmp_path: Path, how: str) -> Path:
+    target = tmp_path / how
+    shutil.copytree(unzipped, target)
+    resources = target / "resources"
+    entry = resources / f"{(resources / 'slavemodule.txt').read_text().strip()}.py"
+    if how == "entry module raises":
+        entry.write_text("raise RuntimeError('broken bundle')\n")
+    elif how == "entry module missing":
+        entry.unlink()
+    elif how == "empty slavemodule.txt":
+        (resources / "slavemodule.txt").write_text("")
+    return target
+
+
+# The crash needs a missing entry module: one that is found but fails gives a clean NULL.
+BROKEN = {
+    "entry module raises": "NULL",
+    "entry module missing": "SIGSEGV",
+    "empty slavemodule.txt": "SIGSEGV",
+}
+
+
+@pytest.mark.parametrize("how", ["entry module raises"])
+def test_pythonfmu_broken_resources(unzipped, tmp_path, how):
+    target = _broken_copy(unzipped, tmp_path, how)
+    assert _instantiate(target, (target / "resources").as_uri()) == BROKEN[how]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["entry module missing", "empty slavemodule.txt"])
+def test_pythonfmu_broken_resources_all(unzipped, tmp_path, how):
+    test_pythonfmu_broken_resources(unzipped, tmp_path, how)
+
+
 def _check_unsafe_reason_against_the_binary(tmp_path: Path, torque_fmu: Path, name: str) -> None:
     from lorentz_fmu.extraction import resource_uri, unsafe_reason
 
