@@ -119,14 +119,50 @@ _HOLDS_LOCK = threading.RLock()
 _HOLDS: dict[str, int] = {}
 
 
+LOCK_FILE = ".lorentz-fmu-build.lock"  # only where a folder cannot be flock'ed (NFS)
+
+
+def _flock(fd: int, wait: bool) -> bool:
+    """Lock fd exclusively; True if another holder made this wait."""
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except BlockingIOError:
+        if not wait:
+            raise
+    fcntl.flock(fd, fcntl.LOCK_EX)
+    return True
+
+
+def _lock_folder(folder: str, wait: bool) -> tuple[int, bool]:
+    """An open descriptor holding out_dir's build lock, and whether taking it waited."""
+    fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
+    try:
+        return fd, _flock(fd, wait)
+    except BlockingIOError:
+        os.close(fd)
+        raise
+    except OSError:
+        # NFS emulates flock with fcntl locks, which need a descriptor open for writing:
+        # a folder cannot have one, a lock file beside the artefacts can.
+        os.close(fd)
+    fd = os.open(os.path.join(folder, LOCK_FILE), os.O_RDWR | os.O_CREAT, 0o666)
+    try:
+        return fd, _flock(fd, wait)
+    except BaseException:
+        os.close(fd)
+        raise
+
+
 @contextlib.contextmanager
 def build_lock(out_dir: Path | str, wait: bool = True) -> Iterator[bool]:
     """Hold the exclusive build lock of out_dir (created if missing); yields True if
     another process held it and this one had to wait (the folder may be current now).
     With wait=False, raises BlockingIOError instead of waiting.
 
-    The lock is an ``flock`` on the folder itself and is released by the kernel when
-    the process ends, however it ends. Re-entrant within one process.
+    The lock is an ``flock`` on the folder itself (on a lock file in it where the file
+    system cannot lock a folder) and is released by the kernel when the process ends,
+    however it ends. Re-entrant within one process.
     """
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
@@ -139,16 +175,8 @@ def build_lock(out_dir: Path | str, wait: bool = True) -> Iterator[bool]:
             finally:
                 _HOLDS[key] -= 1
             return
-        fd = os.open(key, os.O_RDONLY | os.O_DIRECTORY)
+        fd, waited = _lock_folder(key, wait)
         try:
-            waited = False
-            try:
-                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-            except BlockingIOError:
-                if not wait:
-                    raise
-                waited = True
-                fcntl.flock(fd, fcntl.LOCK_EX)
             _HOLDS[key] = 1
             try:
                 _remove_stale_work(out_dir)

@@ -204,6 +204,35 @@ def test_a_second_build_waits_for_the_lock_holder(tmp_path):
     assert_sound(out)
 
 
+def test_the_lock_falls_back_to_a_lock_file_where_folders_cannot_be_locked(tmp_path, monkeypatch):
+    # As on NFS, where flock is an fcntl lock and needs a descriptor open for writing.
+    import errno
+    import fcntl
+    import stat
+
+    real = fcntl.flock
+
+    def flock(fd, op):
+        if stat.S_ISDIR(os.fstat(fd).st_mode):
+            raise OSError(errno.EBADF, "Bad file descriptor")
+        return real(fd, op)
+
+    monkeypatch.setattr(build.fcntl, "flock", flock)
+    out = tmp_path / "nfs"
+    with build.build_lock(out):
+        assert (out / build.LOCK_FILE).is_file()
+        holder = run_child(
+            "import sys; from lorentz_fmu.build import LOCK_FILE; import fcntl, os\n"
+            "fd = os.open(os.path.join(sys.argv[1], LOCK_FILE), os.O_RDWR)\n"
+            "try:\n    fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)\nexcept BlockingIOError:\n"
+            "    print('held')",
+            str(out),
+        )
+        assert holder.stdout.strip() == "held"  # another process sees the lock
+    assert build.ensure_built(out) is True
+    assert_sound(out)
+
+
 # --- interrupted builds ------------------------------------------------------------------
 _BUILD = "import sys; from lorentz_fmu.build import build_all; build_all(sys.argv[1])"
 
