@@ -5,11 +5,12 @@ percent-encodes every byte outside ``A-Z a-z 0-9 _ . - ~ /``. pythonfmu 0.7.0's 
 does not decode URIs: it replaces each ``%20`` by a space, deletes ``file://`` and takes
 the rest as a folder. Any other encoded byte (a non-ASCII letter, ``%``, ``#``, ``?``,
 ``+``, ``@``, ...) or any other form of URI (``file:/x``, ``file://localhost/x``) gives a
-folder that does not exist; the binary then calls the slave class it failed to find (a
-NULL pointer) and the process dies with SIGSEGV inside fmi2Instantiate, before any
-Python code of the FMU runs. So the host must get it right: :func:`extract_fmu` picks a
-folder whose URI survives that treatment, and :func:`unzip_dir_for` refuses, with a
-message, a folder that would not.
+folder without the FMU's ``slavemodule.txt`` and entry module; the binary then calls the
+slave class it never found (a NULL pointer) and the process dies with SIGSEGV inside
+fmi2Instantiate, before any Python code of the FMU runs (an entry module that is found
+but fails is a clean failure: NULL, with a logged reason). So the host must get it
+right: :func:`extract_fmu` picks a folder whose URI survives that treatment, and
+:func:`unzip_dir_for` refuses, with a message, a folder that would not.
 
 Host side only (imported by :mod:`lorentz_fmu.units`, never by the FMUs).
 """
@@ -61,8 +62,11 @@ def unsafe_reason(unzip_dir: str | Path) -> str | None:
 
 
 def _candidate_roots() -> list[Path]:
-    cache = Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "lorentz-fmu"
-    roots = [tempfile.gettempdir(), "/tmp", "/var/tmp", cache]
+    roots = [tempfile.gettempdir(), "/tmp", "/var/tmp"]
+    try:
+        roots.append(Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "lorentz-fmu")
+    except RuntimeError:  # no home directory
+        pass
     return list(dict.fromkeys(Path(os.path.abspath(r)) for r in roots))
 
 
