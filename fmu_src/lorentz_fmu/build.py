@@ -18,7 +18,6 @@ SSP package whose parts are not the ones a build would write now.
 from __future__ import annotations
 
 import contextlib
-import fcntl
 import hashlib
 import importlib
 import os
@@ -32,6 +31,11 @@ import zlib
 from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
+
+try:
+    import fcntl
+except ImportError:  # Windows: builds stay atomic, but concurrent ones are not serialized
+    fcntl = None
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_OUT = Path("build")
@@ -105,8 +109,8 @@ def _fsync_replace(src: Path, dst: Path) -> None:
     with open(src, "rb") as f:
         os.fsync(f.fileno())
     os.replace(src, dst)
-    with contextlib.suppress(OSError):
-        fd = os.open(dst.parent, os.O_RDONLY | os.O_DIRECTORY)
+    with contextlib.suppress(OSError):  # the rename itself on disk; not possible everywhere
+        fd = os.open(dst.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
         try:
             os.fsync(fd)
         finally:
@@ -134,8 +138,10 @@ def _flock(fd: int, wait: bool) -> bool:
     return True
 
 
-def _lock_folder(folder: str, wait: bool) -> tuple[int, bool]:
+def _lock_folder(folder: str, wait: bool) -> tuple[int | None, bool]:
     """An open descriptor holding out_dir's build lock, and whether taking it waited."""
+    if fcntl is None:
+        return None, False
     fd = os.open(folder, os.O_RDONLY | os.O_DIRECTORY)
     try:
         return fd, _flock(fd, wait)
@@ -184,7 +190,8 @@ def build_lock(out_dir: Path | str, wait: bool = True) -> Iterator[bool]:
             finally:
                 del _HOLDS[key]
         finally:
-            os.close(fd)  # releases the flock
+            if fd is not None:
+                os.close(fd)  # releases the flock
 
 
 def _remove_stale_work(out_dir: Path) -> None:
