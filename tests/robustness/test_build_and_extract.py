@@ -237,18 +237,21 @@ def test_the_lock_falls_back_to_a_lock_file_where_folders_cannot_be_locked(tmp_p
 _BUILD = "import sys; from lorentz_fmu.build import build_all; build_all(sys.argv[1])"
 
 
-def _seconds(code: str, *args: str) -> float:
+def _seconds(code: str, *args: str, env: dict) -> float:
     t0 = time.perf_counter()
-    subprocess.run([sys.executable, "-c", code, *args], check=True, timeout=300)
+    subprocess.run([sys.executable, "-c", code, *args], check=True, timeout=300, env=env)
     return time.perf_counter() - t0
 
 
 def _kill_builds(out: Path, trials: int, seed: int) -> None:
     rng = random.Random(seed)
-    startup = _seconds("import lorentz_fmu.build, lorentz_fmu.ssp, pythonfmu.builder")
-    lifetime = _seconds(_BUILD, str(out))  # s, a whole build process
+    tmp = out.parent / "tmp"  # pythonfmu's own temp folders, which a SIGKILL leaves behind
+    tmp.mkdir()
+    env = {**os.environ, "TMPDIR": str(tmp)}
+    startup = _seconds("import lorentz_fmu.build, lorentz_fmu.ssp, pythonfmu.builder", env=env)
+    lifetime = _seconds(_BUILD, str(out), env=env)  # s, a whole build process
     for _ in range(trials):
-        proc = subprocess.Popen([sys.executable, "-c", _BUILD, str(out)])
+        proc = subprocess.Popen([sys.executable, "-c", _BUILD, str(out)], env=env)
         time.sleep(rng.uniform(0.8 * startup, 1.1 * lifetime))  # kill while it writes
         proc.send_signal(signal.SIGKILL)
         proc.wait(timeout=60)
