@@ -102,7 +102,7 @@ def _flip_byte_inside(path: Path, member: str) -> None:
 
 def test_currency_check_rejects_a_bad_crc(built):
     fmu = built / "RigidBodyAttitude.fmu"
-    _flip_byte_inside(fmu, "resources/lorentz_fmu/attitude.py")
+    _flip_byte_inside(fmu, "resources/lorentz_fmu/physics/attitude.py")
     assert not build.is_current(fmu)
     assert build.ensure_built(built) is True
     assert_sound(built)
