@@ -37,6 +37,8 @@ try:
 except ImportError:  # Windows: builds stay atomic, but concurrent ones are not serialized
     fcntl = None
 
+from . import __version__
+
 PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_OUT = Path("build")
 
@@ -90,12 +92,25 @@ def _bundled_slave_module():
 '''
 
 
+# What runs inside the FMUs, relative to the package: bundled and hashed, nothing else is
+# (editing the driver, the CLI or a plot leaves the FMUs current).
+RUNTIME = ("__init__.py", "physics", "fmi")
+
+
 def _package_files() -> list[Path]:
-    return sorted(p for p in PACKAGE_DIR.rglob("*.py") if "__pycache__" not in p.parts)
+    """The runtime's files (sources and data), in a fixed order."""
+    files: list[Path] = []
+    for name in RUNTIME:
+        path = PACKAGE_DIR / name
+        if path.is_file():
+            files.append(path)
+        else:
+            files += sorted(p for p in path.rglob("*") if p.is_file() and "__pycache__" not in p.parts)
+    return files
 
 
 def source_digest() -> str:
-    """A short hash of the package's Python sources: names the bundled copy."""
+    """A short hash of the FMU runtime's files: names the bundled copy."""
     h = hashlib.sha256()
     for p in _package_files():
         h.update(p.relative_to(PACKAGE_DIR).as_posix().encode())
@@ -256,7 +271,10 @@ def _build_unit_in(unit: Unit, work: Path, digest: str) -> Path:
     entry_name = f"{unit.model_identifier}_{digest}"
     stage = work / "stage"
     bundle = stage / "lorentz_fmu"
-    shutil.copytree(PACKAGE_DIR, bundle, ignore=shutil.ignore_patterns("__pycache__"))
+    for src in _package_files():
+        dst = bundle / src.relative_to(PACKAGE_DIR)
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(src, dst)
     entry = stage / f"{entry_name}.py"
     entry.write_text(_ENTRY.format(private=private, module=unit.module, cls=unit.model_identifier))
     raw = work / "raw" / f"{unit.model_identifier}.fmu"
@@ -281,6 +299,7 @@ def _build_unit_in(unit: Unit, work: Path, digest: str) -> Path:
         slave.VARIABLES,
         description=slave.DESCRIPTION,
         default_experiment=slave.DEFAULT_EXPERIMENT,
+        version=__version__,
     )
     done = work / f"{unit.model_identifier}.fmu"
     _write_completed(raw, done, text)

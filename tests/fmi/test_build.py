@@ -41,3 +41,35 @@ def test_git_keeps_only_gitkeep_in_build():
     if proc.returncode != 0:
         pytest.skip("not a git checkout")
     assert proc.stdout.split() == ["build/.gitkeep"]
+
+
+@pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude"])
+def test_the_fmu_bundles_only_the_runtime_layers(fmu_dir, name):
+    # resources/ holds pythonfmu, the entry module and lorentz_fmu's physics/ and fmi/: no
+    # driver, CLI, plotting or verification code (they need host libraries, and editing them
+    # must not make the FMUs stale).
+    with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
+        bundled = {n.split("/", 2)[2] for n in z.namelist() if n.startswith("resources/lorentz_fmu/")}
+        version = etree.fromstring(z.read("modelDescription.xml")).get("version")
+    top = {n.split("/")[0] for n in bundled}
+    assert top == {"__init__.py", "physics", "fmi"}, top
+    assert "physics/torque_unit.py" in bundled and "fmi/guard.py" in bundled
+    import lorentz_fmu
+
+    assert version == lorentz_fmu.__version__
+
+
+def test_editing_the_driver_does_not_make_the_units_stale(tmp_path, monkeypatch):
+    import shutil
+
+    from lorentz_fmu import build
+
+    copy = tmp_path / "lorentz_fmu"
+    shutil.copytree(build.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(build, "PACKAGE_DIR", copy)
+    before = build.source_digest()
+    for host_side in ("cli.py", "cosim.py", "plot.py"):
+        (copy / host_side).write_text((copy / host_side).read_text() + "\n# edited\n")
+    assert build.source_digest() == before
+    (copy / "physics" / "torque.py").write_text((copy / "physics" / "torque.py").read_text() + "\n# edited\n")
+    assert build.source_digest() != before

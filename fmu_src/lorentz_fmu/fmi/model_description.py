@@ -66,10 +66,14 @@ def complete(
     *,
     description: str,
     default_experiment: dict[str, float],
+    version: str | None = None,
 ) -> str:
-    """The completed modelDescription as text; ``variables`` in registration order."""
+    """The completed modelDescription as text; ``variables`` in registration order;
+    ``version`` the package's, written as the model's version."""
     root = ET.fromstring(xml_text)
     root.set("description", description)
+    if version is not None:
+        root.set("version", version)
     model_variables = root.find("ModelVariables")
     if model_variables is None:
         raise RuntimeError("the modelDescription has no ModelVariables")

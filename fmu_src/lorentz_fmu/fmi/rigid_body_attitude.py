@@ -119,7 +119,6 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
 class RigidBodyAttitude(GuardedSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
-    version = "0.1.0"
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
