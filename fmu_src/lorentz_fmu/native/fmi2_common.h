@@ -1,0 +1,114 @@
+/* A small FMI 2.0 co-simulation layer shared by the native units: the state machine,
+ * logging, value reference and type checks, parameter range checks with the Python
+ * units' messages, and FMU state get/set/serialize. Each unit supplies an fmu_unit_t. */
+#ifndef LORENTZ_FMI2_COMMON_H
+#define LORENTZ_FMI2_COMMON_H
+
+#include <stdint.h>
+
+#include "fmi2Functions.h"
+#include "physics.h"
+
+#define FMU_MAX_VARS 80
+#define FMU_STATE_MAGIC 0x534e5a4cu /* "LZNS" */
+#define FMU_STATE_VERSION 1u
+
+enum { FMU_REAL = 0, FMU_INTEGER = 1 };
+enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
+/* Unit kinds, tagged into every FMU state. */
+enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACECRAFT = 3, KIND_NOOP = 4 };
+
+/* One variable of a unit's table (generated from the Python tables by native_build.py). */
+typedef struct {
+    const char *name;
+    int type;      /* FMU_REAL or FMU_INTEGER */
+    int causality; /* FMU_PARAMETER ... FMU_LOCAL */
+    double start;
+    int has_min, open_min;
+    double min;
+    int has_max, open_max;
+    double max;
+    const char *unit_suffix; /* " m" as the Python messages write it, "" for unitless */
+    const char *range_text;  /* range_text() of fmi/variables.py */
+} fmu_var_t;
+
+/* Everything an FMU state holds: plain data, so that a state is a copy and serializing
+ * is writing its bytes. */
+typedef struct {
+    uint32_t magic, kind, version, size;
+    uint64_t checksum; /* FNV-1a of the bytes with this field zero (serialized states) */
+    double r[FMU_MAX_VARS];  /* Real variables by value reference (outputs: last valid values) */
+    int32_t i[FMU_MAX_VARS]; /* Integer variables by value reference */
+    double t;                /* s, the unit's time */
+    double y[8];             /* integrator state q1..q4, wx, wy, wz */
+    double h;                /* s, carried integrator step (0: let the integrator choose) */
+    int64_t steps;           /* accepted internal steps so far */
+    int32_t initialized;     /* 1 once fmi2ExitInitializationMode succeeded */
+    int32_t warned_norm;     /* 1 once the input quaternion's norm was logged */
+} fmu_state_t;
+
+typedef enum {
+    MODE_INSTANTIATED = 1,
+    MODE_INITIALIZATION = 2,
+    MODE_STEP_COMPLETE = 4,
+    MODE_TERMINATED = 8
+} fmu_mode_t;
+
+struct fmu_unit;
+
+typedef struct {
+    fmu_state_t s;
+    fmu_mode_t mode;
+    fmi2CallbackFunctions cb;
+    char *instance_name;
+    int logging_on;
+    int time_free; /* right after fmi2SetFMUstate: the next doStep may start anywhere */
+    double last_step;
+    /* unit caches, rebuilt from s at any time */
+    int dirty;          /* outputs must be re-evaluated */
+    int params_changed; /* parameters must be re-checked */
+    int params_valid;
+    torque_params_t tp;
+    double orbit_t;
+    int orbit_valid;
+    orbit_state_t orbit;
+    double B_N[3];
+    char input_error[600];
+    const struct fmu_unit *unit;
+} fmu_t;
+
+typedef struct fmu_unit {
+    const char *model_identifier;
+    const char *guid;
+    uint32_t kind;
+    int nvars;
+    const fmu_var_t *vars;
+    /* number of invalid parameters in s; logs each reason with fmi2Error if c is not NULL */
+    int (*check_parameters)(fmu_t *c, const fmu_state_t *s);
+    void (*start)(fmu_t *c);           /* initialization ends with valid parameters */
+    void (*changed)(fmu_t *c, int vr); /* a parameter or input was set */
+    void (*refresh)(fmu_t *c);         /* bring the outputs in s.r up to date */
+    fmi2Status (*do_step)(fmu_t *c, double t, double h);
+    void (*restored)(fmu_t *c); /* s was replaced (setFMUstate, reset) */
+} fmu_unit_t;
+
+extern const fmu_unit_t FMU_UNIT; /* defined by each unit */
+
+void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
+#endif
+    ;
+/* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
+int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
+/* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base. */
+int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base);
+int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base);
+/* The torque unit's parameters from s at base (valid ones). */
+void torque_params_from(const fmu_state_t *s, int base, torque_params_t *p);
+/* Outputs q1..T_rot (11 values) of the rigid body from s, parameters at base. */
+void rigid_body_outputs(const fmu_state_t *s, int base, double out[11]);
+/* Initial state y from the parameters at base; logs if q0 is not normalized. */
+void rigid_body_initial_state(fmu_t *c, int base);
+
+#endif

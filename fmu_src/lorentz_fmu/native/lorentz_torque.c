@@ -1,0 +1,129 @@
+/* LorentzTorque, native: orbit (Kepler), tilted-dipole field and the electric torque, as
+ * fmi/lorentz_torque.py. Direct feedthrough: the outputs are evaluated when read, from the
+ * unit's time, parameters and inputs; after doStep(t, h) they belong to t + h. */
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#include "fmi2_common.h"
+#include "model.h"
+#include "pyfmt.h"
+#define LT_TABLE
+#include "vars_LorentzTorque.h"
+
+#define QUAT_NORM_TOL 1e-6 /* input quaternions farther than this from unit norm are logged */
+
+static int check_parameters(fmu_t *c, const fmu_state_t *s)
+{
+    return lorentz_torque_parameter_errors(c, LT_VARIABLES, s, 0);
+}
+
+static void changed(fmu_t *c, int vr)
+{
+    c->dirty = 1;
+    if (LT_VARIABLES[vr].causality == FMU_PARAMETER) c->params_changed = 1;
+}
+
+static void restored(fmu_t *c) { c->dirty = c->params_changed = 1; }
+
+/* Why the inputs cannot give a torque, into why ("" if they can). */
+static int input_problem(const fmu_state_t *s, char *why, size_t n)
+{
+    const double *q = &s->r[LT_q1], *w = &s->r[LT_wx];
+    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    char tup[4 * (PY_REPR_SIZE + 2) + 3], rq[PY_REPR_SIZE];
+    if (!(isfinite(qn) && qn > 0.0)) {
+        snprintf(why, n, "input quaternion (q1, q2, q3, q4) = %s has norm %s; it must be finite and non-zero",
+                 py_tuple(q, 4, tup), py_repr(qn, rq));
+        return 1;
+    }
+    if (!(isfinite(w[0]) && isfinite(w[1]) && isfinite(w[2]))) {
+        snprintf(why, n, "input body rates (wx, wy, wz) = %s rad/s must be finite", py_tuple(w, 3, tup));
+        return 1;
+    }
+    why[0] = '\0';
+    return 0;
+}
+
+static void reject(fmu_t *c, const char *why)
+{
+    if (strcmp(why, c->input_error) != 0) fmu_log(c, fmi2Warning, "%s; outputs keep their last valid values", why);
+    snprintf(c->input_error, sizeof c->input_error, "%s", why);
+}
+
+static void refresh(fmu_t *c)
+{
+    fmu_state_t *s = &c->s;
+    if (c->params_changed) {
+        c->params_valid = check_parameters(NULL, s) == 0;
+        if (c->params_valid) torque_params_from(s, 0, &c->tp);
+        c->params_changed = 0;
+        c->orbit_valid = 0;
+    }
+    if (!c->dirty) return;
+    c->dirty = 0;
+    if (!c->params_valid) return;
+    double t = s->t;
+    if (!c->orbit_valid || c->orbit_t != t) {
+        field_at(&c->tp, t, &c->orbit, c->B_N);
+        c->orbit_t = t;
+        c->orbit_valid = 1;
+    }
+    const orbit_state_t *st = &c->orbit;
+    for (int k = 0; k < 3; ++k) {
+        s->r[LT_BX + k] = c->B_N[k];
+        s->r[LT_X + k] = st->r_N[k];
+        s->r[LT_VX + k] = st->v_N[k];
+    }
+    s->r[LT_B] = norm3(c->B_N);
+    s->r[LT_f] = st->f;
+    s->r[LT_r] = st->r;
+    char why[sizeof c->input_error];
+    if (input_problem(s, why, sizeof why)) {
+        reject(c, why);
+        return;
+    }
+    const double *q = &s->r[LT_q1], *w = &s->r[LT_wx];
+    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (fabs(qn - 1.0) > QUAT_NORM_TOL && !s->warned_norm) {
+        char rq[PY_REPR_SIZE];
+        s->warned_norm = 1;
+        fmu_log(c, fmi2Warning, "input quaternion norm %s is off 1 by more than %g; it is normalized (logged once)",
+                py_repr(qn, rq), QUAT_NORM_TOL);
+    }
+    double A[3][3], M_B[3], M_N[3], B_B[3];
+    torque_B(&c->tp, st, c->B_N, q, w, A, M_B);
+    tmatvec(A, M_B, M_N);
+    matvec(A, c->B_N, B_B);
+    double values[9] = {M_B[0], M_B[1], M_B[2], M_N[0], M_N[1], M_N[2], B_B[0], B_B[1], B_B[2]};
+    for (int k = 0; k < 9; ++k) {
+        if (!isfinite(values[k])) {
+            char rt[PY_REPR_SIZE];
+            snprintf(why, sizeof why, "non-finite torque at t = %s s (check Q, d, h)", py_repr(t, rt));
+            reject(c, why);
+            return;
+        }
+    }
+    c->input_error[0] = '\0';
+    for (int k = 0; k < 6; ++k) s->r[LT_Mx + k] = values[k];
+    for (int k = 0; k < 3; ++k) s->r[LT_Bx + k] = values[6 + k];
+}
+
+static fmi2Status do_step(fmu_t *c, double t, double h)
+{
+    (void)h;
+    /* The torque at the step's start, for the inputs given: non-finite is a Discard. */
+    refresh(c);
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
+    if (!input_problem(&c->s, why, sizeof why) && c->input_error[0]) snprintf(why, sizeof why, "%s", c->input_error);
+    if (why[0]) {
+        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
+        return fmi2Discard;
+    }
+    return fmi2OK;
+}
+
+const fmu_unit_t FMU_UNIT = {
+    MODEL_IDENTIFIER, MODEL_GUID, KIND_LORENTZ_TORQUE, LT_NVARS, LT_VARIABLES, check_parameters, NULL, changed,
+    refresh,          do_step,    restored,
+};
