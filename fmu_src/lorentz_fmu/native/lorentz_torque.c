@@ -70,15 +70,18 @@ static void refresh(fmu_t *c)
         c->orbit_valid = 1;
     }
     const orbit_state_t *st = &c->orbit;
-    for (int k = 0; k < 3; ++k) {
-        s->r[LT_BX + k] = c->B_N[k];
-        s->r[LT_X + k] = st->r_N[k];
-        s->r[LT_VX + k] = st->v_N[k];
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
+    double orbit[12] = {c->B_N[0],  c->B_N[1],  c->B_N[2],  norm3(c->B_N), st->r_N[0], st->r_N[1],
+                        st->r_N[2], st->v_N[0], st->v_N[1], st->v_N[2],    st->f,      st->r};
+    for (int k = 0; k < 12; ++k) {
+        if (!isfinite(orbit[k])) { /* e.g. |B| overflows for a huge B0: never an inf or NaN output */
+            snprintf(why, sizeof why, "non-finite orbit or field at t = %s s (check a, e, mu, B0)", py_repr(t, rt));
+            reject(c, why);
+            return;
+        }
     }
-    s->r[LT_B] = norm3(c->B_N);
-    s->r[LT_f] = st->f;
-    s->r[LT_r] = st->r;
-    char why[sizeof c->input_error];
+    static const int ORBIT_VR[12] = {LT_BX, LT_BY, LT_BZ, LT_B, LT_X, LT_Y, LT_Z, LT_VX, LT_VY, LT_VZ, LT_f, LT_r};
+    for (int k = 0; k < 12; ++k) s->r[ORBIT_VR[k]] = orbit[k];
     if (input_problem(s, why, sizeof why)) {
         reject(c, why);
         return;
@@ -98,7 +101,6 @@ static void refresh(fmu_t *c)
     double values[9] = {M_B[0], M_B[1], M_B[2], M_N[0], M_N[1], M_N[2], B_B[0], B_B[1], B_B[2]};
     for (int k = 0; k < 9; ++k) {
         if (!isfinite(values[k])) {
-            char rt[PY_REPR_SIZE];
             snprintf(why, sizeof why, "non-finite torque at t = %s s (check Q, d, h)", py_repr(t, rt));
             reject(c, why);
             return;
