@@ -44,8 +44,10 @@ def random_torque_inputs(rng: np.random.Generator) -> dict[str, float]:
     q = rng.normal(size=4)
     q *= rng.uniform(0.999, 1.001) / np.linalg.norm(q)  # also a little off unit norm
     w = rng.normal(scale=2.0, size=3)
-    return {**dict(zip(("q1", "q2", "q3", "q4"), map(float, q), strict=True)),
-            **dict(zip(("wx", "wy", "wz"), map(float, w), strict=True))}
+    return {
+        **dict(zip(("q1", "q2", "q3", "q4"), map(float, q), strict=True)),
+        **dict(zip(("wx", "wy", "wz"), map(float, w), strict=True)),
+    }
 
 
 def run_torque(fmu, params, input_seq, times) -> np.ndarray:

@@ -4,8 +4,8 @@ parameter checks with the Python units' messages, doStep's checks, FMU states.""
 
 import ctypes
 import math
-import zipfile
 import xml.etree.ElementTree as ET
+import zipfile
 
 import pytest
 from fmpy import read_model_description
@@ -16,13 +16,19 @@ from lorentz_fmu.fmi import rigid_body_attitude as rba
 from lorentz_fmu.native_build import CS_VARIABLES
 from lorentz_fmu.units import DISCARD, ERROR, OK, FmuUnit
 
-PAIRS = [("LorentzTorque", "torque_fmu", "native_torque"), ("RigidBodyAttitude", "attitude_fmu", "native_attitude")]
+PAIRS = [
+    ("LorentzTorque", "torque_fmu", "native_torque"),
+    ("RigidBodyAttitude", "attitude_fmu", "native_attitude"),
+]
 
 
 def variables_xml(fmu) -> list[str]:
     """ModelVariables, UnitDefinitions and ModelStructure as canonical text."""
     root = ET.fromstring(zipfile.ZipFile(fmu).read("modelDescription.xml"))
-    return [ET.canonicalize(ET.tostring(root.find(tag))) for tag in ("UnitDefinitions", "ModelVariables", "ModelStructure")]
+    return [
+        ET.canonicalize(ET.tostring(root.find(tag)))
+        for tag in ("UnitDefinitions", "ModelVariables", "ModelStructure")
+    ]
 
 
 @pytest.mark.parametrize(("model", "py_fixture", "native_fixture"), PAIRS)
@@ -101,9 +107,13 @@ def test_wrong_guid_gives_no_instance_and_a_message(native_torque, tmp_path):
         instanceName="g",
         fmiCallLogger=None,
     )
-    from fmpy.fmi2 import fmi2CallbackFunctions, fmi2CallbackLoggerTYPE, fmi2CallbackAllocateMemoryTYPE
-    from fmpy.fmi2 import fmi2CallbackFreeMemoryTYPE
     from fmpy.fmi1 import calloc, free
+    from fmpy.fmi2 import (
+        fmi2CallbackAllocateMemoryTYPE,
+        fmi2CallbackFreeMemoryTYPE,
+        fmi2CallbackFunctions,
+        fmi2CallbackLoggerTYPE,
+    )
 
     cb = fmi2CallbackFunctions()
     cb.logger = fmi2CallbackLoggerTYPE(lambda c, n, s, cat, msg: logged.append(msg.decode()))
@@ -139,11 +149,21 @@ def test_value_references_and_types_are_checked(native_torque):
 
 PY_CHECKS = {"LorentzTorque": lt, "RigidBodyAttitude": rba}
 BAD = {
-    "LorentzTorque": [{"e": 1.0}, {"a": 6.0e6, "Q": math.nan}, {"a": 7.0e6, "e": 0.5}, {"torque_model": 3},
-                      {"mu": -1.0, "inc": 4.0, "d": -math.inf}],
-    "RigidBodyAttitude": [{"Ix": -1.0}, {"rtol": 0.0}, {"Ix": 1.0, "Iy": 1.0, "Iz": 3.0},
-                          {"q1_0": 0.0, "q2_0": 0.0, "q3_0": 0.0, "q4_0": 0.0}, {"max_steps": 0, "atol": 1e-300},
-                          {"q1_0": math.nan, "wx_0": 1e-5}],
+    "LorentzTorque": [
+        {"e": 1.0},
+        {"a": 6.0e6, "Q": math.nan},
+        {"a": 7.0e6, "e": 0.5},
+        {"torque_model": 3},
+        {"mu": -1.0, "inc": 4.0, "d": -math.inf},
+    ],
+    "RigidBodyAttitude": [
+        {"Ix": -1.0},
+        {"rtol": 0.0},
+        {"Ix": 1.0, "Iy": 1.0, "Iz": 3.0},
+        {"q1_0": 0.0, "q2_0": 0.0, "q3_0": 0.0, "q4_0": 0.0},
+        {"max_steps": 0, "atol": 1e-300},
+        {"q1_0": math.nan, "wx_0": 1e-5},
+    ],
 }
 
 

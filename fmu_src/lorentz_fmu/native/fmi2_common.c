@@ -559,7 +559,7 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     for (int k = UNIT->nvars; k < FMU_MAX_VARS; ++k) ok = ok && s->r[k] == 0.0 && s->i[k] == 0;
     for (int k = 0; k < UNIT->nvars; ++k)
         if (UNIT->vars[k].causality == FMU_OUTPUT) ok = ok && isfinite(s->r[k]);
-    if (s->initialized) {
+    if (s->initialized && UNIT->integrates) {
         for (int k = 0; k < 7; ++k) ok = ok && isfinite(s->y[k]);
         ok = ok && (s->y[0] != 0.0 || s->y[1] != 0.0 || s->y[2] != 0.0 || s->y[3] != 0.0);
     }

@@ -83,6 +83,7 @@ typedef struct fmu_unit {
     uint32_t kind;
     int nvars;
     const fmu_var_t *vars;
+    int integrates; /* 1: s.y, s.h, s.steps hold an integrator's state */
     /* number of invalid parameters in s; logs each reason with fmi2Error if c is not NULL */
     int (*check_parameters)(fmu_t *c, const fmu_state_t *s);
     void (*start)(fmu_t *c);           /* initialization ends with valid parameters */

@@ -126,6 +126,6 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
 }
 
 const fmu_unit_t FMU_UNIT = {
-    MODEL_IDENTIFIER, MODEL_GUID, KIND_LORENTZ_TORQUE, LT_NVARS, LT_VARIABLES, check_parameters, NULL, changed,
+    MODEL_IDENTIFIER, MODEL_GUID, KIND_LORENTZ_TORQUE, LT_NVARS, LT_VARIABLES, 0, check_parameters, NULL, changed,
     refresh,          do_step,    restored,
 };
