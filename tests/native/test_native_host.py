@@ -1,0 +1,146 @@
+"""The native units outside Python and from their own sources: the plain C host of
+tests/host (no LD_PRELOAD, no Python), a short session of each unit under valgrind, and
+a copy compiled from the FMU's sources/ with fmpy's build_platform_binary."""
+
+import math
+import shutil
+import subprocess
+import zipfile
+from pathlib import Path
+
+import fmpy
+import numpy as np
+import pytest
+from fmpy import read_model_description
+from lorentz_fmu.units import OK, FmuUnit
+
+HERE = Path(__file__).resolve().parent
+HEADERS = Path(fmpy.__file__).parent / "c-code"
+HOST_REL_TOL = 1e-12  # 1, of each column's largest magnitude: the same arithmetic in both builds
+
+
+def compile_c(source: Path, exe: Path) -> Path:
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    subprocess.run(
+        [cc, "-O1", "-Wall", "-Werror", "-o", str(exe), str(source), f"-I{HEADERS}", "-ldl"], check=True
+    )
+    return exe
+
+
+CASES = {
+    "LorentzTorque": (
+        {"Q": 1.0, "q1": 0.1, "q2": -0.2, "q3": 0.3, "q4": math.sqrt(0.86), "wx": 0.1, "wz": 3.0},
+        ["Mx", "My", "Mz", "MX", "MY", "MZ", "B", "X", "Y", "Z", "f"],
+        10.0,
+    ),
+    "RigidBodyAttitude": (
+        {"MX": 1e-3, "Mz": 2e-3},
+        ["q1", "q2", "q3", "q4", "wx", "wy", "wz", "HX", "T_rot"],
+        0.1,
+    ),
+}
+
+
+@pytest.mark.parametrize("model", sorted(CASES))
+def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_dir, tmp_path):
+    host = compile_c(HERE.parent / "host" / "host.c", tmp_path / "host")
+    values, outputs, step = CASES[model]
+    fmu = native_dir / f"{model}.fmu"
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = tmp_path / model
+    zipfile.ZipFile(fmu).extractall(unzipped)
+    args = [
+        str(host),
+        str(unzipped),
+        model,
+        md.guid,
+        repr(step),
+        "100",
+        ",".join(str(vr[o]) for o in outputs),
+    ]
+    args += [f"{vr[n]}={v!r}" for n, v in values.items()]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=120, env={"PATH": "/usr/bin:/bin"})
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
+    # the reference: the pythonfmu build of the same unit, through fmpy
+    with FmuUnit(fmu_dir / f"{model}.fmu", model) as u:
+        u.initialize(0.0, values=values)
+        rows = [[0.0, *u.get(outputs)]]
+        for k in range(100):
+            assert u.do_step(k * step, step) == OK
+            rows.append([(k + 1) * step, *u.get(outputs)])
+    py_rows = np.array(rows)
+    assert c_rows.shape == py_rows.shape
+    assert (np.abs(c_rows - py_rows) <= HOST_REL_TOL * np.abs(py_rows).max(axis=0)).all()
+
+
+SESSIONS = {  # outputs to read, an input to vary (or None), step
+    "LorentzTorque": (["Mx", "MX", "B", "f"], "wz", 1.0),
+    "RigidBodyAttitude": (["q1", "q4", "wz", "HX", "T_rot"], "MZ", 0.1),
+    "ChargedSpacecraft": (["q1", "wz", "Mx", "r"], None, 1.0),
+}
+
+
+@pytest.mark.parametrize("model", sorted(SESSIONS))
+def test_session_under_valgrind_has_no_invalid_access_and_no_leak(model, native_dir, tmp_path):
+    valgrind = shutil.which("valgrind")
+    if valgrind is None:
+        pytest.skip("valgrind not installed")
+    session = compile_c(HERE / "session.c", tmp_path / "session")
+    fmu = native_dir / f"{model}.fmu"
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    zipfile.ZipFile(fmu).extractall(tmp_path / "x")
+    outputs, inp, step = SESSIONS[model]
+    lib = tmp_path / "x" / "binaries" / "linux64" / f"{model}.so"
+    cmd = [
+        valgrind,
+        "--error-exitcode=99",
+        "--leak-check=full",
+        str(session),
+        str(lib),
+        md.guid,
+        repr(step),
+        "10",
+    ]
+    cmd += [",".join(str(vr[o]) for o in outputs), str(vr[inp]) if inp else "-1"]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert "ERROR SUMMARY: 0 errors" in proc.stderr
+    assert "All heap blocks were freed" in proc.stderr or "definitely lost: 0 bytes" in proc.stderr
+    assert all(math.isfinite(float(x)) for x in proc.stdout.strip().split(","))
+
+
+def test_a_copy_compiled_from_its_own_sources_runs_and_agrees(native_torque, tmp_path):
+    if shutil.which("cmake") is None:
+        pytest.skip("cmake not installed (fmpy.build.build_platform_binary needs it)")
+    from fmpy.build import build_platform_binary
+
+    unzipped = tmp_path / "copy"
+    zipfile.ZipFile(native_torque).extractall(unzipped)
+    so = unzipped / "binaries" / "linux64" / "LorentzTorque.so"
+    so.unlink()
+    (tmp_path / "build").mkdir()
+    build_platform_binary(unzipped, tmp_path / "build")
+    assert so.is_file()
+    rebuilt = tmp_path / "LorentzTorque.fmu"
+    with zipfile.ZipFile(rebuilt, "w") as z:
+        for p in sorted(unzipped.rglob("*")):
+            if p.is_file():
+                z.write(p, p.relative_to(unzipped).as_posix())
+    values, outputs, step = CASES["LorentzTorque"]
+
+    def run(fmu):
+        with FmuUnit(fmu, "t") as u:
+            u.initialize(0.0, values=values)
+            rows = [u.get(outputs)]
+            for k in range(20):
+                assert u.do_step(k * step, step) == OK
+                rows.append(u.get(outputs))
+        return np.array(rows)
+
+    a, b = run(rebuilt), run(native_torque)
+    assert (np.abs(a - b) <= HOST_REL_TOL * np.abs(b).max(axis=0)).all()
