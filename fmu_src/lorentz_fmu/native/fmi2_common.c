@@ -55,24 +55,20 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer)
 {
     const fmu_var_t *v = &vars[vr];
-    char rv[PY_REPR_SIZE];
-    if (is_integer)
-        snprintf(rv, sizeof rv, "%.0f", value);
-    else
-        py_repr(value, rv);
-    if (!isfinite(value)) {
-        fmu_log(c, fmi2Error, "parameter %s = %s%s is not finite (valid: %s%s)", v->name, rv, v->unit_suffix,
-                v->range_text, v->unit_suffix);
-        return 1;
-    }
+    int finite = isfinite(value);
     int below = v->has_min && (v->open_min ? value <= v->min : value < v->min);
     int above = v->has_max && (v->open_max ? value >= v->max : value > v->max);
-    if (below || above) {
-        fmu_log(c, fmi2Error, "parameter %s = %s%s is out of range (valid: %s%s)", v->name, rv, v->unit_suffix,
-                v->range_text, v->unit_suffix);
-        return 1;
+    if (finite && !below && !above) return 0;
+    if (c) { /* formatting costs microseconds: only for a message */
+        char rv[PY_REPR_SIZE];
+        if (is_integer)
+            snprintf(rv, sizeof rv, "%.0f", value);
+        else
+            py_repr(value, rv);
+        fmu_log(c, fmi2Error, "parameter %s = %s%s is %s (valid: %s%s)", v->name, rv, v->unit_suffix,
+                finite ? "out of range" : "not finite", v->range_text, v->unit_suffix);
     }
-    return 0;
+    return 1;
 }
 
 static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
