@@ -6,7 +6,9 @@ scipy DOP853 reference at rtol = atol = 1e-10.
   (against the reference at rtol 1e-12) and wall time / the reference's;
 - the Python (pythonfmu) pair beside it (skip with --no-python: it takes a while);
 - ChargedSpacecraft: torque-effect error over the orbit, and the wall time of one
-  simulated day (communication step 10 s) / the reference's time for one orbit;
+  simulated day (communication step 10 s) / the reference's time for one orbit, with
+  the unit's integrator at the yardstick's tolerance (rtol = atol = 1e-10) and at its
+  default (1e-12);
 - the native pair's cost per coupled step / the same driver stepping two native no-op
   units with the same interfaces and scheme.
 
@@ -46,10 +48,11 @@ def pair(units, stop: float, step: float = STEP):
     return simulate(units, coupling(), stop=stop, step=step, outputs=COLS, parameters={"torque": {"Q": 1.0}})
 
 
-def spacecraft(fmu, stop: float) -> np.ndarray:
-    """The state (q1..q4, wx, wy, wz) at stop, stepping with CS_STEP (and reading it each step)."""
+def spacecraft(fmu, stop: float, tol: float) -> np.ndarray:
+    """The state (q1..q4, wx, wy, wz) at stop, stepping with CS_STEP (and reading it each
+    step), the unit's integrator at rtol = atol = tol."""
     with FmuUnit(fmu, "spacecraft") as u:
-        u.initialize(0.0, values={"Q": 1.0})
+        u.initialize(0.0, values={"Q": 1.0, "rtol": tol, "atol": tol})
         vrs = [u.vr(n) for n in STATE]
         n = math.ceil(stop / CS_STEP - 1e-9)
         t = 0.0
@@ -96,17 +99,12 @@ def main() -> None:
                     py_wall / mono,
                 )
             )
-        y, cs_orbit = timed(lambda: spacecraft(cs, args.stop))
-        rows.append(
-            (
-                f"ChargedSpacecraft, one orbit, h = {CS_STEP} s",
-                torque_effect_error(y, ref, free),
-                cs_orbit,
-                cs_orbit / mono,
-            )
-        )
-        _, cs_day = timed(lambda: spacecraft(cs, DAY))
-        rows.append(("ChargedSpacecraft, one simulated DAY", "", cs_day, cs_day / mono))
+        for tol in (1e-10, 1e-12):  # the yardstick's tolerance, and the unit's default
+            y, cs_orbit = timed(lambda tol=tol: spacecraft(cs, args.stop, tol))
+            err = torque_effect_error(y, ref, free)
+            rows.append((f"ChargedSpacecraft rtol {tol:g}, one orbit", err, cs_orbit, cs_orbit / mono))
+            _, cs_day = timed(lambda tol=tol: spacecraft(cs, DAY, tol))
+            rows.append((f"ChargedSpacecraft rtol {tol:g}, one simulated DAY", "", cs_day, cs_day / mono))
         noop = build_noop(f"{tmp}/noop")
         _, floor = timed(lambda: pair(noop, args.stop))
     print(f"{'run':48s} {'torque-effect error':>20s} {'wall [s]':>10s} {'/ monolithic':>13s}")

@@ -18,14 +18,15 @@ EFFECT_TOL = 1e-6  # 1, torque-effect error (accuracy.torque_effect_error), no c
 STATE_COLS = [f"attitude.{v}" for v in STATE_OUTPUTS]
 
 
-def test_reference_scenario_agrees_with_the_python_pair_over_600_s(
-    native_torque, native_attitude, torque_fmu, attitude_fmu
+@pytest.mark.parametrize("stop", [120.0, pytest.param(600.0, marks=pytest.mark.slow)])
+def test_reference_scenario_agrees_with_the_python_pair(
+    stop, native_torque, native_attitude, torque_fmu, attitude_fmu
 ):
     def run(attitude, torque):
         res = simulate(
             {"attitude": attitude, "torque": torque},
             coupling(),
-            stop=600.0,
+            stop=stop,
             step=0.1,
             parameters={"torque": {"Q": 1.0}},
             outputs=[*STATE_COLS, "torque.MX", "torque.MZ"],
@@ -33,7 +34,7 @@ def test_reference_scenario_agrees_with_the_python_pair_over_600_s(
         return np.column_stack([res[c] for c in res.dtype.names])
 
     native, python = run(native_attitude, native_torque), run(attitude_fmu, torque_fmu)
-    assert native.shape == python.shape == (6001, 10)
+    assert native.shape == python.shape == (round(stop / 0.1) + 1, 10)
     scale = np.abs(python).max(axis=0)
     assert (np.abs(native - python) <= PAIR_REL_TOL * scale).all()
 

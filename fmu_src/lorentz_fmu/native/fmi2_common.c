@@ -135,11 +135,11 @@ void torque_params_from(const fmu_state_t *s, int base, torque_params_t *p)
     const double *r = s->r + base;
     elements_t el = {r[LT_a], r[LT_e], r[LT_inc], r[LT_raan], r[LT_argp], r[LT_f0], r[LT_mu]};
     p->el = el;
-    p->M0 = initial_mean_anomaly(&el);
     p->Q = r[LT_Q], p->d = r[LT_d], p->h = r[LT_h];
     p->beta_m = r[LT_beta_m], p->eta_m0 = r[LT_eta_m0], p->B0 = r[LT_B0], p->omega_earth = r[LT_omega_earth];
     p->torque_model = s->i[base + LT_torque_model];
     p->c_B[0] = r[LT_cx], p->c_B[1] = r[LT_cy], p->c_B[2] = r[LT_cz];
+    torque_params_prepare(p);
 }
 
 static double start_norm(const double *q0)

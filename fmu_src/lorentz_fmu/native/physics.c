@@ -51,33 +51,45 @@ double initial_mean_anomaly(const elements_t *el)
     return E0 - el->e * sin(E0) + (el->f0 - f0_red);
 }
 
-void propagate(const elements_t *el, double t, double M0, orbit_state_t *out)
+void torque_params_prepare(torque_params_t *p)
+{
+    /* Everything of propagate() and field_at() that depends on the parameters only, written
+     * as orbit.py computes it (the same values, once). */
+    const elements_t *el = &p->el;
+    double a = el->a, e = el->e;
+    p->M0 = initial_mean_anomaly(el);
+    p->n = sqrt(el->mu / (a * a * a));
+    p->root = sqrt(1.0 - e * e);
+    p->vscale = sqrt(el->mu / (a * (1.0 - e * e)));
+    p->cO = cos(el->raan), p->sO = sin(el->raan);
+    p->ci = cos(el->inc), p->si = sin(el->inc);
+    p->cw = cos(el->argp), p->sw = sin(el->argp);
+    p->sb = sin(p->beta_m), p->cb = cos(p->beta_m);
+}
+
+void propagate(const torque_params_t *p, double t, orbit_state_t *out)
 {
     /* M(t) = M0 + n t, Kepler's equation, f from E, r = a(1 - e cos E); (21)-(33). */
-    double a = el->a, e = el->e;
-    double n = sqrt(el->mu / (a * a * a));
-    double M = M0 + n * t;
+    double a = p->el.a, e = p->el.e;
+    double M = p->M0 + p->n * t;
     double M_red = wrap_pi(M);
     double E = solve_kepler(M_red, e);
     double cE = cos(E), sE = sin(E);
     double one_m_ecE = 1.0 - e * cE;
-    double root = sqrt(1.0 - e * e);
     double cf = (cE - e) / one_m_ecE;
-    double sf = root * sE / one_m_ecE;
+    double sf = p->root * sE / one_m_ecE;
     /* M and f agree at every multiple of pi, so the turns of M are the turns of f. */
     double f = atan2(sf, cf) + (M - M_red);
     double r = a * one_m_ecE;
-    double cw = cos(el->argp), sw = sin(el->argp);
+    double cw = p->cw, sw = p->sw;
     double u = atan2(sw * cf + cw * sf, cw * cf - sw * sf); /* u = omega + f */
     /* Rows i_o, j_o of R(I, Omega, u), (21)-(29), (31)-(32). */
-    double cO = cos(el->raan), sO = sin(el->raan);
-    double ci = cos(el->inc), si = sin(el->inc);
+    double cO = p->cO, sO = p->sO, ci = p->ci, si = p->si;
     double cu = cos(u), su = sin(u);
     double i_o[3] = {cO * cu - sO * su * ci, sO * cu + cO * su * ci, su * si};
     double j_o[3] = {-cO * su - sO * cu * ci, -sO * su + cO * cu * ci, cu * si};
-    double vscale = sqrt(el->mu / (a * (1.0 - e * e)));
-    double vr = vscale * e * sf;
-    double vt = vscale * (1.0 + e * cf);
+    double vr = p->vscale * e * sf;
+    double vt = p->vscale * (1.0 + e * cf);
     for (int k = 0; k < 3; ++k) {
         out->r_N[k] = r * i_o[k];
         out->v_N[k] = vr * i_o[k] + vt * j_o[k];
@@ -97,10 +109,10 @@ void dipole_field(const double i_o[3], double r, const double k_m[3], double B0,
 
 void field_at(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3])
 {
-    propagate(&p->el, t, p->M0, st);
+    propagate(p, t, st);
     double eta_m = p->eta_m0 + p->omega_earth * t; /* the dipole turns with the Earth */
-    double sb = sin(p->beta_m);
-    double k_m[3] = {sb * sin(eta_m), -sb * cos(eta_m), cos(p->beta_m)}; /* third row of L, (35), (39) */
+    double sb = p->sb;
+    double k_m[3] = {sb * sin(eta_m), -sb * cos(eta_m), p->cb}; /* third row of L, (35), (39) */
     dipole_field(st->i_o, st->r, k_m, p->B0, B_N);
 }
 

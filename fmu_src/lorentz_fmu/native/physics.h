@@ -28,12 +28,17 @@ typedef struct {
     double Q, d, h, beta_m, eta_m0, B0, omega_earth;
     int torque_model; /* 1: the report's (50)-(52); 2: charge moment */
     double c_B[3];    /* m, charge centre offset in B */
+    /* constants of the orbit and the dipole, from torque_params_prepare() */
+    double n, root, vscale;                 /* rad/s, 1, m/s */
+    double cO, sO, ci, si, cw, sw, sb, cb; /* cos, sin of raan, inc, argp, beta_m */
 } torque_params_t;
 
 double py_fmod(double x, double y); /* Python's float %: the sign of y */
 double solve_kepler(double M, double e);
 double initial_mean_anomaly(const elements_t *el);
-void propagate(const elements_t *el, double t, double M0, orbit_state_t *out);
+/* Fills M0 and the constants of p from p->el, p->beta_m. */
+void torque_params_prepare(torque_params_t *p);
+void propagate(const torque_params_t *p, double t, orbit_state_t *out);
 void dipole_field(const double i_o[3], double r, const double k_m[3], double B0, double B_N[3]);
 void field_at(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3]);
 void dcm(const double q[4], double A[3][3]);
