@@ -57,7 +57,7 @@ static void rhs(void *ctx, double t, const double *y, double *dy)
     coupled_t *k = ctx;
     orbit_state_t st;
     double B_N[3], A[3][3], M_B[3];
-    field_at(k->tp, t, &st, B_N);
+    field_at_fast(k->tp, t, &st, B_N); /* at every stage: no coupling error */
     torque_B(k->tp, &st, B_N, y, y + 4, A, M_B);
     rigid_body_rhs_torque(k->inertia, y, M_B, dy);
 }

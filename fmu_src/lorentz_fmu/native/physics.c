@@ -67,7 +67,10 @@ void torque_params_prepare(torque_params_t *p)
     p->sb = sin(p->beta_m), p->cb = cos(p->beta_m);
 }
 
-void propagate(const torque_params_t *p, double t, orbit_state_t *out)
+/* exact: as orbit.py (u from atan2, then its cosine and sine; f); else the cosine and sine
+ * of u straight from those of omega and f (equal to round-off), and no f: for the
+ * right-hand side of ChargedSpacecraft, which needs neither Python's bits nor f. */
+static void propagate_impl(const torque_params_t *p, double t, orbit_state_t *out, int exact)
 {
     /* M(t) = M0 + n t, Kepler's equation, f from E, r = a(1 - e cos E); (21)-(33). */
     double a = p->el.a, e = p->el.e;
@@ -78,14 +81,18 @@ void propagate(const torque_params_t *p, double t, orbit_state_t *out)
     double one_m_ecE = 1.0 - e * cE;
     double cf = (cE - e) / one_m_ecE;
     double sf = p->root * sE / one_m_ecE;
-    /* M and f agree at every multiple of pi, so the turns of M are the turns of f. */
-    double f = atan2(sf, cf) + (M - M_red);
     double r = a * one_m_ecE;
     double cw = p->cw, sw = p->sw;
-    double u = atan2(sw * cf + cw * sf, cw * cf - sw * sf); /* u = omega + f */
+    double u_sin = sw * cf + cw * sf, u_cos = cw * cf - sw * sf; /* u = omega + f */
+    double cu = u_cos, su = u_sin;
+    if (exact) {
+        /* M and f agree at every multiple of pi, so the turns of M are the turns of f. */
+        out->f = atan2(sf, cf) + (M - M_red);
+        double u = atan2(u_sin, u_cos);
+        cu = cos(u), su = sin(u);
+    }
     /* Rows i_o, j_o of R(I, Omega, u), (21)-(29), (31)-(32). */
     double cO = p->cO, sO = p->sO, ci = p->ci, si = p->si;
-    double cu = cos(u), su = sin(u);
     double i_o[3] = {cO * cu - sO * su * ci, sO * cu + cO * su * ci, su * si};
     double j_o[3] = {-cO * su - sO * cu * ci, -sO * su + cO * cu * ci, cu * si};
     double vr = p->vscale * e * sf;
@@ -95,9 +102,10 @@ void propagate(const torque_params_t *p, double t, orbit_state_t *out)
         out->v_N[k] = vr * i_o[k] + vt * j_o[k];
         out->i_o[k] = i_o[k];
     }
-    out->f = f;
     out->r = r;
 }
+
+void propagate(const torque_params_t *p, double t, orbit_state_t *out) { propagate_impl(p, t, out, 1); }
 
 void dipole_field(const double i_o[3], double r, const double k_m[3], double B0, double B_N[3])
 {
@@ -107,13 +115,21 @@ void dipole_field(const double i_o[3], double r, const double k_m[3], double B0,
     for (int k = 0; k < 3; ++k) B_N[k] = scale * (k_m[k] - c * i_o[k]);
 }
 
-void field_at(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3])
+static void field_impl(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3], int exact)
 {
-    propagate(p, t, st);
+    propagate_impl(p, t, st, exact);
     double eta_m = p->eta_m0 + p->omega_earth * t; /* the dipole turns with the Earth */
     double sb = p->sb;
     double k_m[3] = {sb * sin(eta_m), -sb * cos(eta_m), p->cb}; /* third row of L, (35), (39) */
     dipole_field(st->i_o, st->r, k_m, p->B0, B_N);
+}
+
+void field_at(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3]) { field_impl(p, t, st, B_N, 1); }
+
+void field_at_fast(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3])
+{
+    field_impl(p, t, st, B_N, 0);
+    st->f = NAN;
 }
 
 void dcm(const double q[4], double A[3][3])

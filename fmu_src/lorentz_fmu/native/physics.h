@@ -41,6 +41,8 @@ void torque_params_prepare(torque_params_t *p);
 void propagate(const torque_params_t *p, double t, orbit_state_t *out);
 void dipole_field(const double i_o[3], double r, const double k_m[3], double B0, double B_N[3]);
 void field_at(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3]);
+/* The same to round-off with four libm calls fewer, and no f (st->f is NaN). */
+void field_at_fast(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3]);
 void dcm(const double q[4], double A[3][3]);
 void matvec(double A[3][3], const double v[3], double out[3]);
 void tmatvec(double A[3][3], const double v[3], double out[3]);
