@@ -48,32 +48,32 @@ static double initial_step(dop853_rhs_t f, void *ctx, int n, double t, const dou
     return py_min(py_min(100.0 * h0, h1), max_step);
 }
 
+/* acc[i] = sum over the row's terms c * k[j][i], added in the row's order (as Python's
+ * left-to-right sum), term by term over all components so that the loops vectorize. */
+static void combine(const dop853_term_t *row, int m, double k[DOP853_STAGES][DOP853_NMAX], int n, double *acc)
+{
+    const double c0 = row[0].c, *k0 = k[row[0].j];
+    for (int i = 0; i < n; ++i) acc[i] = c0 * k0[i];
+    for (int j = 1; j < m; ++j) {
+        const double c = row[j].c, *kj = k[row[j].j];
+        for (int i = 0; i < n; ++i) acc[i] = acc[i] + c * kj[i];
+    }
+}
+
 /* One step from (t, y) with k[0] = f(t, y): y_new, and the error combinations e5, e3 without h. */
 static void step(dop853_rhs_t f, void *ctx, int n, double t, const double *y, double h,
                  double k[DOP853_STAGES][DOP853_NMAX], double *y_new, double *e5, double *e3)
 {
-    double ys[DOP853_NMAX];
+    double ys[DOP853_NMAX], acc[DOP853_NMAX];
     for (int s = 1; s < DOP853_STAGES; ++s) {
-        const dop853_term_t *row = DOP853_A[s];
-        int m = DOP853_A_LEN[s];
-        for (int i = 0; i < n; ++i) {
-            double acc = row[0].c * k[row[0].j][i];
-            for (int j = 1; j < m; ++j) acc = acc + row[j].c * k[row[j].j][i];
-            ys[i] = y[i] + h * acc;
-        }
+        combine(DOP853_A[s], DOP853_A_LEN[s], k, n, acc);
+        for (int i = 0; i < n; ++i) ys[i] = y[i] + h * acc[i];
         f(ctx, t + DOP853_C[s] * h, ys, k[s]);
     }
-    for (int i = 0; i < n; ++i) {
-        double b = DOP853_B[0].c * k[DOP853_B[0].j][i];
-        double a5 = DOP853_E5[0].c * k[DOP853_E5[0].j][i];
-        double a3 = DOP853_E3[0].c * k[DOP853_E3[0].j][i];
-        for (int j = 1; j < DOP853_B_LEN; ++j) b = b + DOP853_B[j].c * k[DOP853_B[j].j][i];
-        for (int j = 1; j < DOP853_E5_LEN; ++j) a5 = a5 + DOP853_E5[j].c * k[DOP853_E5[j].j][i];
-        for (int j = 1; j < DOP853_E3_LEN; ++j) a3 = a3 + DOP853_E3[j].c * k[DOP853_E3[j].j][i];
-        y_new[i] = y[i] + h * b;
-        e5[i] = a5;
-        e3[i] = a3;
-    }
+    combine(DOP853_B, DOP853_B_LEN, k, n, acc);
+    for (int i = 0; i < n; ++i) y_new[i] = y[i] + h * acc[i];
+    combine(DOP853_E5, DOP853_E5_LEN, k, n, e5);
+    combine(DOP853_E3, DOP853_E3_LEN, k, n, e3);
 }
 
 void dop853_advance(dop853_rhs_t f, void *ctx, int n, double t, double *y, double t_end, double h, double rtol,
