@@ -25,12 +25,12 @@ import tempfile
 import time
 
 import numpy as np
-from lorentz_fmu.accuracy import state_row, torque_effect_error
 from lorentz_fmu.build import build_all
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.monolithic import STATE, simulate_monolithic
 from lorentz_fmu.native_build import build_native, build_noop
 from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
+from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
 COLS = [f"attitude.{v}" for v in STATE_OUTPUTS]
 DAY = 86400.0  # s

@@ -31,12 +31,13 @@ import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from . import dop853_coefficients as coef
-from . import reference as ref
+from . import __version__
 from .fmi import lorentz_torque as lt
 from .fmi import model_description
 from .fmi import rigid_body_attitude as rba
 from .fmi.variables import Var, range_text
+from .physics import dop853_coefficients as coef
+from .physics import reference as ref
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 NATIVE_DIR = PACKAGE_DIR / "native"
@@ -267,7 +268,7 @@ def _skeleton(unit: NativeUnit, guid_text: str) -> str:
             "variableNamingConvention": "structured",
             "description": "",
             "author": "lorentz-fmu",
-            "version": "0.1.0",
+            "version": __version__,
         },
     )
     cs = ET.SubElement(

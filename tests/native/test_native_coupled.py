@@ -3,11 +3,11 @@ ChargedSpacecraft against the monolithic scipy reference and the torque unit."""
 
 import numpy as np
 import pytest
-from lorentz_fmu.accuracy import torque_effect_error
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
 from lorentz_fmu.fmi import lorentz_torque as lt
-from lorentz_fmu.monolithic import STATE, simulate_monolithic
 from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.verification.accuracy import torque_effect_error
+from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
 PAIR_REL_TOL = 1e-12  # 1, of each state component's largest magnitude: same operations, same order
 # Two DOP853 integrations at rtol = atol = 1e-12 (native and scipy's) drift apart in the spin

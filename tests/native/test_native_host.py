@@ -1,5 +1,5 @@
 """The native units outside Python and from their own sources: the plain C host of
-tests/host (no LD_PRELOAD, no Python), a short session of each unit under valgrind, and
+tests/interop/host (no LD_PRELOAD, no Python), a short session of each unit under valgrind, and
 a copy compiled from the FMU's sources/ with fmpy's build_platform_binary."""
 
 import math
@@ -45,7 +45,7 @@ CASES = {
 
 @pytest.mark.parametrize("model", sorted(CASES))
 def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_dir, tmp_path):
-    host = compile_c(HERE.parent / "host" / "host.c", tmp_path / "host")
+    host = compile_c(HERE.parent / "interop" / "host" / "host.c", tmp_path / "host")
     values, outputs, step = CASES[model]
     fmu = native_dir / f"{model}.fmu"
     md = read_model_description(str(fmu))
