@@ -13,13 +13,18 @@ from lorentz_fmu.physics.constants import OMEGA_EARTH
 ppigrf = pytest.importorskip("ppigrf")  # in the test extra; MIT, its own parser and evaluator
 
 NT = 1e-9  # T
+JD_2026 = 2461387.5  # d, 2026-12-13T00:00:00Z
 
 
 def _spherical_to_cartesian(r, theta, phi, b_r, b_t, b_p):
     """Earth-fixed x, y, z of (B_r, B_θ, B_φ) at colatitude θ, longitude φ (numpy, for ppigrf)."""
     st, ct, sp, cp = np.sin(theta), np.cos(theta), np.sin(phi), np.cos(phi)
     return np.stack(
-        [b_r * st * cp + b_t * ct * cp - b_p * sp, b_r * st * sp + b_t * ct * sp + b_p * cp, b_r * ct - b_t * st],
+        [
+            b_r * st * cp + b_t * ct * cp - b_p * sp,
+            b_r * st * sp + b_t * ct * sp + b_p * cp,
+            b_r * ct - b_t * st,
+        ],
         axis=-1,
     )
 
@@ -46,7 +51,7 @@ def _ppigrf_field(when, r, theta, phi):
 def _compare(seed, n_dates, per_date):
     worst = 0.0
     for when, r, theta, phi in _random_cases(seed, n_dates, per_date):
-        year = epoch.decimal_year(epoch.jd_from_iso(when.isoformat() + "Z"))
+        jd = epoch.jd_from_iso(when.isoformat() + "Z")
         ref = _ppigrf_field(when, r, theta, phi)
         for k in range(len(r)):
             pos = (
@@ -54,14 +59,13 @@ def _compare(seed, n_dates, per_date):
                 r[k] * math.sin(theta[k]) * math.sin(phi[k]),
                 r[k] * math.cos(theta[k]),
             )
-            B = igrf.field_earth_fixed(pos, year)
+            B = igrf.field_earth_fixed(pos, jd)
             worst = max(worst, float(np.max(np.abs(np.array(B) - ref[k]))))
     return worst
 
 
 def test_against_ppigrf_1000_random_positions_and_dates():
-    # 50 dates x 20 positions. ppigrf interpolates linearly in time between the epochs' 1 January,
-    # this module in the decimal year (IGRF's convention): they part by < 0.05 nT, inside the bar.
+    # 50 dates x 20 positions; both interpolate linearly in time between the epochs' 1 January.
     worst = _compare(seed=2024, n_dates=50, per_date=20)
     assert worst < 0.1 * NT, f"largest component difference {worst / NT:.4f} nT"
 
@@ -76,7 +80,7 @@ def test_centred_dipole_of_2020_and_2025():
     # IGRF-14's published dipole: the geomagnetic north pole 80.59°N 72.68°W (2020.0) and
     # 80.79°N 72.76°W (2025.0), dipole moment x μ0/4π 7.708e15 / 7.690e15 T·m³ (MODEL.md; BGS pole list).
     for year, lat, lon, B0 in [(2020.0, 80.59, -72.68, 7.708e15), (2025.0, 80.79, -72.76, 7.690e15)]:
-        d = igrf.centred_dipole(year)
+        d = igrf.centred_dipole(epoch.jd_from_decimal_year(year))
         assert 90.0 - math.degrees(d.beta_m) == pytest.approx(lat, abs=0.005)
         assert math.degrees(d.lon_pole) == pytest.approx(lon, abs=0.005)
         assert d.B0 == pytest.approx(B0, rel=1e-4)
@@ -85,14 +89,18 @@ def test_centred_dipole_of_2020_and_2025():
 def test_dipole_points_as_earths_field_does():
     # The field points down (B_r < 0) near the boreal geomagnetic pole and northward (along +k_m)
     # on the magnetic equator: MODEL.md's convention for k_m.
-    year = 2025.0
-    d = igrf.centred_dipole(year)
-    k_E = (math.sin(d.beta_m) * math.cos(d.lon_pole), math.sin(d.beta_m) * math.sin(d.lon_pole), math.cos(d.beta_m))
+    jd = epoch.jd_from_iso("2025-01-01")
+    d = igrf.centred_dipole(jd)
+    k_E = (
+        math.sin(d.beta_m) * math.cos(d.lon_pole),
+        math.sin(d.beta_m) * math.sin(d.lon_pole),
+        math.cos(d.beta_m),
+    )
     r = 7e6
-    B_pole = igrf.field_earth_fixed(tuple(r * c for c in k_E), year, nmax=1)
+    B_pole = igrf.field_earth_fixed(tuple(r * c for c in k_E), jd, nmax=1)
     assert sum(b * c for b, c in zip(B_pole, k_E, strict=True)) < 0.0
     eq = (-math.sin(d.lon_pole), math.cos(d.lon_pole), 0.0)  # on the magnetic equator: ⊥ k_E
-    B_eq = igrf.field_earth_fixed(tuple(r * c for c in eq), year, nmax=1)
+    B_eq = igrf.field_earth_fixed(tuple(r * c for c in eq), jd, nmax=1)
     along = sum(b * c for b, c in zip(B_eq, k_E, strict=True))
     assert along == pytest.approx(d.B0 / r**3, rel=1e-12)
 
@@ -100,7 +108,8 @@ def test_dipole_points_as_earths_field_does():
 def test_degree_one_is_the_centred_dipole_to_round_off():
     rng = random.Random(3)
     for year in (1900.0, 1957.3, 2000.0, 2024.99, 2029.5):
-        d = igrf.centred_dipole(year)
+        jd = epoch.jd_from_decimal_year(year)
+        d = igrf.centred_dipole(jd)
         k_E = (
             math.sin(d.beta_m) * math.cos(d.lon_pole),
             math.sin(d.beta_m) * math.sin(d.lon_pole),
@@ -112,7 +121,7 @@ def test_degree_one_is_the_centred_dipole_to_round_off():
             nu = math.sqrt(sum(c * c for c in u))
             i_o = tuple(c / nu for c in u)
             expected = field.dipole_field(i_o, r, k_E, d.B0)
-            got = igrf.field_earth_fixed(tuple(r * c for c in i_o), year, nmax=1)
+            got = igrf.field_earth_fixed(tuple(r * c for c in i_o), jd, nmax=1)
             scale = d.B0 / r**3
             assert max(abs(a - b) for a, b in zip(got, expected, strict=True)) < 1e-13 * scale
 
@@ -137,15 +146,15 @@ def test_dipole_parameters_drive_the_projects_tilted_dipole_in_N():
             assert max(abs(a - b) for a, b in zip(got, expected, strict=True)) < tol
 
 
-def _divergence_and_curl(pos, year, step):
+def _divergence_and_curl(pos, jd, step):
     J = [[0.0] * 3 for _ in range(3)]  # J[i][j] = ∂B_i/∂x_j
     for j in range(3):
         p = list(pos)
         m = list(pos)
         p[j] += step
         m[j] -= step
-        bp = igrf.field_earth_fixed(tuple(p), year)
-        bm = igrf.field_earth_fixed(tuple(m), year)
+        bp = igrf.field_earth_fixed(tuple(p), jd)
+        bm = igrf.field_earth_fixed(tuple(m), jd)
         for i in range(3):
             J[i][j] = (bp[i] - bm[i]) / (2 * step)
     div = J[0][0] + J[1][1] + J[2][2]
@@ -164,11 +173,11 @@ def test_divergence_and_curl_vanish():
         st = math.sqrt(1 - ct * ct)
         ph = rng.uniform(-math.pi, math.pi)
         pos = (r * st * math.cos(ph), r * st * math.sin(ph), r * ct)
-        div, curl, scale = _divergence_and_curl(pos, 2026.9, 20.0)
+        div, curl, scale = _divergence_and_curl(pos, JD_2026, 20.0)
         assert abs(div) < 1e-7 * scale
         assert max(abs(c) for c in curl) < 1e-7 * scale
     # and across the axis, where φ is undefined
-    div, curl, scale = _divergence_and_curl((0.0, 0.0, 7e6), 2026.9, 20.0)
+    div, curl, scale = _divergence_and_curl((0.0, 0.0, 7e6), JD_2026, 20.0)
     assert abs(div) < 1e-7 * scale and max(abs(c) for c in curl) < 1e-7 * scale
 
 
@@ -176,8 +185,8 @@ def test_gradient_of_the_potential_by_finite_differences():
     # B = −∇V, with V evaluated independently (numpy + scipy's Legendre functions, Schmidt-normalized).
     from scipy.special import lpmv
 
-    year, nmax = 2015.25, 13
-    g, h = igrf.coefficients_at(year, nmax)
+    jd, nmax = epoch.jd_from_iso("2015-04-01T06:00:00Z"), 13
+    g, h = igrf.coefficients_at(jd, nmax)
 
     def potential(x, y, z):
         r = math.sqrt(x * x + y * y + z * z)
@@ -193,7 +202,7 @@ def test_gradient_of_the_potential_by_finite_differences():
 
     pos = (4.1e6, -3.3e6, 4.4e6)
     step = 50.0
-    B = igrf.field_earth_fixed(pos, year, nmax)
+    B = igrf.field_earth_fixed(pos, jd, nmax)
     for i in range(3):
         p, m = list(pos), list(pos)
         p[i] += step
@@ -233,10 +242,10 @@ def test_legendre_against_scipy_and_closed_forms():
 
 def test_poles_are_finite_and_continuous():
     for z in (7e6, -7e6, 42e6):
-        on_axis = igrf.field_earth_fixed((0.0, 0.0, z), 2026.0)
+        on_axis = igrf.field_earth_fixed((0.0, 0.0, z), JD_2026)
         assert all(math.isfinite(b) for b in on_axis)
         for off in ((1e-3, 0.0, z), (0.0, -1e-3, z), (-7e-4, 7e-4, z)):
-            near = igrf.field_earth_fixed(off, 2026.0)
+            near = igrf.field_earth_fixed(off, JD_2026)
             # over 1 mm the field changes by about 3 |B| (1 mm / r); allow 10 |B| (1 mm / r)
             size = math.sqrt(sum(b * b for b in on_axis))
             assert near == pytest.approx(on_axis, rel=0.0, abs=10.0 * size * 1e-3 / abs(z))
@@ -249,8 +258,8 @@ def test_dates_outside_1900_2030_are_refused_with_the_date_and_range():
     igrf.field_N((7e6, 0.0, 0.0), jd, 0.0)  # inside
     with pytest.raises(ValueError, match=r"2030-01-01T12:00:00.000Z.*valid range"):
         igrf.field_N((7e6, 0.0, 0.0), jd, 1.5 * 86400.0)  # the run leaves the range
-    with pytest.raises(ValueError, match=r"2031\.0000.*1900-2030"):
-        igrf.field_earth_fixed((7e6, 0.0, 0.0), 2031.0)
+    with pytest.raises(ValueError, match=r"2031-01-01T00:00:00.000Z.*1900-01-01 to 2030-01-01"):
+        igrf.field_earth_fixed((7e6, 0.0, 0.0), epoch.jd_from_iso("2031-01-01"))
     with pytest.raises(ValueError, match=r"jd0: .*valid range"):
         igrf.dipole_parameters(epoch.jd_from_iso("2040-01-01"))
 
@@ -258,16 +267,18 @@ def test_dates_outside_1900_2030_are_refused_with_the_date_and_range():
 @pytest.mark.parametrize("nmax", [0, 14, 2.5])
 def test_nmax_outside_1_13_is_refused(nmax):
     with pytest.raises(ValueError, match=r"nmax = .* outside the valid range 1-13"):
-        igrf.field_earth_fixed((7e6, 0.0, 0.0), 2020.0, nmax)
+        igrf.field_earth_fixed((7e6, 0.0, 0.0), JD_2026, nmax)
 
 
 def test_truncation_converges():
     # The field at 750 km altitude from degree 13 against lower degrees: the part above degree n
-    # falls roughly as (a/r)^(n+2) times the spectrum; degree 10 is within 10 nT, a dipole is not within 1000 nT.
+    # falls roughly as (a/r)^(n+2) times the spectrum; degree 10 is within 10 nT, a dipole is
+    # not within 1000 nT.
     pos = (0.0, -7.128e6, 0.0)
-    full = igrf.field_earth_fixed(pos, 2025.0, 13)
+    full = igrf.field_earth_fixed(pos, JD_2026, 13)
+
     def diff(n):
-        return max(abs(a - b) for a, b in zip(igrf.field_earth_fixed(pos, 2025.0, n), full, strict=True))
+        return max(abs(a - b) for a, b in zip(igrf.field_earth_fixed(pos, JD_2026, n), full, strict=True))
 
     assert diff(10) < 10 * NT
     assert diff(1) > 1000 * NT
@@ -279,5 +290,7 @@ def test_parser_names_the_bad_line():
     with pytest.raises(ValueError, match=r"line 5: n = 1, m = 1 with 1 values"):
         igrf.parse_shc(text, "test.shc")
     model = igrf.parse_shc(text.replace("1 1 -1700", "1 1 -1700 -1600"), "test.shc")
-    g, _ = igrf.coefficients_at(2001.0, 1, model)
-    assert g[1] == pytest.approx(-29580.0) and g[2] == pytest.approx(-1680.0)
+    g, _ = igrf.coefficients_at(epoch.jd_from_decimal_year(2001.0), 1, model)
+    w = 366.0 / 1827.0  # 2001-01-01 is 366 of the 1827 days from 2000-01-01 to 2005-01-01
+    assert g[1] == pytest.approx(-29600.0 + 100.0 * w, abs=1e-9)
+    assert g[2] == pytest.approx(-1700.0 + 100.0 * w, abs=1e-9)

@@ -144,3 +144,12 @@ def decimal_year(jd: float) -> float:
     start = _dt.date(year, 1, 1).toordinal()
     length = _dt.date(year + 1, 1, 1).toordinal() - start
     return year + (days - start) / length
+
+
+def jd_from_decimal_year(year: float) -> float:
+    """d: the Julian date (UTC) of a decimal year, the inverse of :func:`decimal_year`
+    (2025.0 is 2025-01-01T00:00:00Z)."""
+    whole = math.floor(year)
+    start = _dt.date(whole, 1, 1).toordinal()
+    length = _dt.date(whole + 1, 1, 1).toordinal() - start
+    return start + _JD_ORDINAL_OFFSET + (year - whole) * length

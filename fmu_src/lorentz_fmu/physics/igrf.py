@@ -11,17 +11,21 @@ The main field is the gradient of the potential (Alken et al., IGRF-13, Earth Pl
 B = −∇V, with a = 6371.2 km, geocentric radius r, colatitude θ, east longitude φ, and
 P_n^m the Schmidt semi-normalized associated Legendre functions. The Gauss coefficients
 [nT] are given every 5 years 1900-2025 (definitive to 2020) and interpolated linearly in
-the decimal year between them; from 2025 to 2030 the file's 2030 column is 2025 plus five
-years of the predicted secular variation, so the same interpolation is that extrapolation.
-Dates outside 1900-2030 are refused (ValueError), not extrapolated.
+time (UTC days) between the epochs' 1 January 00:00; from 2025 to 2030 the file's 2030 column
+is 2025 plus five years of the predicted secular variation, so the same interpolation is that
+extrapolation. (IAGA's Fortran interpolates linearly in the decimal year instead; the two
+weights part by at most half a day in five years, which moves the field by up to 0.15 nT at
+6,500 km, far inside IGRF's own uncertainty of several nT.) Dates outside 1900-2030 are refused
+(ValueError), not extrapolated.
 """
 
 import math
 import os
 from functools import lru_cache
+from itertools import pairwise
 from typing import NamedTuple
 
-from .epoch import N_to_earth_fixed, decimal_year, earth_fixed_to_N, gmst, iso_from_jd
+from .epoch import N_to_earth_fixed, earth_fixed_to_N, gmst, iso_from_jd, jd_from_decimal_year
 from .vec import Vec3
 
 A_REF = 6371200.0  # m, IGRF reference radius a
@@ -39,6 +43,7 @@ class IGRFModel(NamedTuple):
     """Gauss coefficients of a spherical-harmonic main-field model, per epoch."""
 
     years: tuple[float, ...]  # yr, the epochs (decimal years), increasing
+    jds: tuple[float, ...]  # d, the epochs as Julian dates (UTC)
     nmax: int  # highest degree in the file
     g: tuple[tuple[float, ...], ...]  # nT, g[epoch][_index(n, m)]
     h: tuple[tuple[float, ...], ...]  # nT, h[epoch][_index(n, m)] (0 for m = 0)
@@ -59,7 +64,7 @@ def parse_shc(text: str, source: str = "SHC text") -> IGRFModel:
         years = tuple(float(w) for w in times)
     except (IndexError, ValueError):
         raise ValueError(f"{source}: unreadable SHC header (lines {rows[0][0]}-{rows[1][0]})") from None
-    if len(years) != ntimes or any(b <= a for a, b in zip(years, years[1:], strict=False)):
+    if len(years) != ntimes or any(b <= a for a, b in pairwise(years)):
         raise ValueError(f"{source}: expected {ntimes} increasing epochs, got {times}")
     size = _index(nmax, nmax) + 1
     g = [[0.0] * size for _ in years]
@@ -79,7 +84,8 @@ def parse_shc(text: str, source: str = "SHC text") -> IGRFModel:
         k = _index(n, abs(m))
         for j, v in enumerate(values):
             target[j][k] = v
-    return IGRFModel(years, nmax, tuple(map(tuple, g)), tuple(map(tuple, h)))
+    jds = tuple(jd_from_decimal_year(y) for y in years)
+    return IGRFModel(years, jds, nmax, tuple(map(tuple, g)), tuple(map(tuple, h)))
 
 
 @lru_cache(maxsize=4)
@@ -89,44 +95,33 @@ def load_coefficients(path: str = DEFAULT_FILE) -> IGRFModel:
         return parse_shc(f.read(), os.path.basename(path))
 
 
-def check_year(year: float, model: IGRFModel, what: str = "date") -> None:
-    """Raise ValueError unless the decimal year lies in the model's epochs (1900-2030 for IGRF-14)."""
-    if not (model.years[0] <= year <= model.years[-1]):
-        raise ValueError(
-            f"{what} {year:.4f} (decimal year) is outside IGRF's valid range "
-            f"{model.years[0]:.0f}-{model.years[-1]:.0f}"
-        )
-
-
-def check_jd(jd: float, model: IGRFModel | None = None) -> float:
-    """yr: the decimal year of jd [d]; ValueError naming the date and the valid range if IGRF
-    does not cover it."""
+def check_jd(jd: float, model: IGRFModel | None = None) -> None:
+    """Raise ValueError naming the date and the valid range if the model (IGRF-14: 1900-2030)
+    does not cover the Julian date jd [d] (UTC)."""
     model = model or load_coefficients()
-    year = decimal_year(jd)
-    if not (model.years[0] <= year <= model.years[-1]):
+    if not (model.jds[0] <= jd <= model.jds[-1]):
         raise ValueError(
             f"jd0: {jd} ({iso_from_jd(jd)}) is outside IGRF's valid range "
-            f"{model.years[0]:.0f}-01-01 to {model.years[-1]:.0f}-01-01"
+            f"{iso_from_jd(model.jds[0])[:10]} to {iso_from_jd(model.jds[-1])[:10]}"
         )
-    return year
 
 
 def coefficients_at(
-    year: float, nmax: int = NMAX, model: IGRFModel | None = None
+    jd: float, nmax: int = NMAX, model: IGRFModel | None = None
 ) -> tuple[tuple[float, ...], tuple[float, ...]]:
-    """nT: (g, h) at a decimal year, linear between the model's epochs, to degree nmax
-    (flat tuples, index n(n+1)/2 + m). Raises ValueError for a year outside the epochs or a
-    degree outside 1..model.nmax.
+    """nT: (g, h) at the Julian date jd [d] (UTC), linear in time between the model's epochs,
+    to degree nmax (flat tuples, index n(n+1)/2 + m). Raises ValueError for a date outside the
+    epochs or a degree outside 1..model.nmax.
     """
     model = model or load_coefficients()
-    check_year(year, model)
+    check_jd(jd, model)
     if not (isinstance(nmax, int) and 1 <= nmax <= model.nmax):
         raise ValueError(f"nmax = {nmax!r} is outside the valid range 1-{model.nmax}")
-    ys = model.years
+    ts = model.jds
     j = 0
-    while j < len(ys) - 2 and year >= ys[j + 1]:
+    while j < len(ts) - 2 and jd >= ts[j + 1]:
         j += 1
-    w = (year - ys[j]) / (ys[j + 1] - ys[j])
+    w = (jd - ts[j]) / (ts[j + 1] - ts[j])
     size = _index(nmax, nmax) + 1
     g0, g1, h0, h1 = model.g[j], model.g[j + 1], model.h[j], model.h[j + 1]
     g = tuple(g0[k] + w * (g1[k] - g0[k]) for k in range(size))
@@ -134,9 +129,7 @@ def coefficients_at(
     return g, h
 
 
-def schmidt_legendre(
-    nmax: int, cos_t: float, sin_t: float
-) -> tuple[list[float], list[float], list[float]]:
+def schmidt_legendre(nmax: int, cos_t: float, sin_t: float) -> tuple[list[float], list[float], list[float]]:
     """1: (P, dP/dθ, P/sin θ) of the Schmidt semi-normalized P_n^m(cos θ), n <= nmax, flat
     index n(n+1)/2 + m; P/sin θ is given for m >= 1 (0 for m = 0).
 
@@ -228,21 +221,19 @@ def field_earth_fixed_from(r_E: Vec3, g: tuple[float, ...], h: tuple[float, ...]
     return (b_rho * cos_p - b_p * sin_p, b_rho * sin_p + b_p * cos_p, b_r * cos_t - b_t * sin_t)
 
 
-def field_earth_fixed(r_E: Vec3, year: float, nmax: int = NMAX, model: IGRFModel | None = None) -> Vec3:
-    """T: IGRF's B in Earth-fixed components at r_E [m] (geocentric) at a decimal year, to degree nmax."""
-    g, h = coefficients_at(year, nmax, model)
+def field_earth_fixed(r_E: Vec3, jd: float, nmax: int = NMAX, model: IGRFModel | None = None) -> Vec3:
+    """T: IGRF's B in Earth-fixed components at r_E [m] (geocentric) at the Julian date jd [d]
+    (UTC), to degree nmax."""
+    g, h = coefficients_at(jd, nmax, model)
     return field_earth_fixed_from(r_E, g, h, nmax)
 
 
-def field_N(
-    r_N: Vec3, jd0: float, t: float, nmax: int = NMAX, model: IGRFModel | None = None
-) -> Vec3:
+def field_N(r_N: Vec3, jd0: float, t: float, nmax: int = NMAX, model: IGRFModel | None = None) -> Vec3:
     """T: IGRF's B in N at r_N [m], t [s] after the epoch jd0 [d] (UTC): rotate into the
     Earth-fixed frame by θ(jd0 + t) (:func:`epoch.gmst`), evaluate, rotate back."""
     jd = jd0 + t / 86400.0
-    year = check_jd(jd, model or load_coefficients())
     theta = gmst(jd)
-    B_E = field_earth_fixed(N_to_earth_fixed(r_N, theta), year, nmax, model)
+    B_E = field_earth_fixed(N_to_earth_fixed(r_N, theta), jd, nmax, model)
     return earth_fixed_to_N(B_E, theta)
 
 
@@ -254,8 +245,8 @@ class CentredDipole(NamedTuple):
     lon_pole: float  # rad, east longitude of the boreal geomagnetic pole, (-π, π]
 
 
-def centred_dipole(year: float, model: IGRFModel | None = None) -> CentredDipole:
-    """The centred dipole of IGRF at a decimal year.
+def centred_dipole(jd: float, model: IGRFModel | None = None) -> CentredDipole:
+    """The centred dipole of IGRF at the Julian date jd [d] (UTC).
 
     V_1 = a³ (g·r̂) / r² with g = (g11, h11, g10) in Earth-fixed x, y, z is the potential of a
     dipole of moment μ0 m / 4π = a³ g, which points south because g10 < 0. The boreal
@@ -263,7 +254,7 @@ def centred_dipole(year: float, model: IGRFModel | None = None) -> CentredDipole
     −g/|g|: colatitude acos(−g10/|g|), east longitude atan2(−h11, −g11). Then
     B = (B0/r³)[k_m − 3 (r̂·k_m) r̂] with B0 = a³ |g| is exactly degree 1 of IGRF.
     """
-    g, h = coefficients_at(year, 1, model)
+    g, h = coefficients_at(jd, 1, model)
     g10, g11, h11 = g[_index(1, 0)], g[_index(1, 1)], h[_index(1, 1)]
     norm = math.sqrt(g10 * g10 + g11 * g11 + h11 * h11)
     B0 = A_REF**3 * norm * NANOTESLA
@@ -281,8 +272,6 @@ def dipole_parameters(jd0: float, model: IGRFModel | None = None) -> tuple[float
     7.2921158e-5 rad/s: they part by 1e-12 rad/s, 1e-7 rad a day. The coefficients are those
     of jd0, held over the run (their secular variation is ≤ 0.03% of B0 a year).
     """
-    model = model or load_coefficients()
-    year = check_jd(jd0, model)
-    dip = centred_dipole(year, model)
+    dip = centred_dipole(jd0, model)
     eta_m0 = (gmst(jd0) + dip.lon_pole + 0.5 * math.pi) % (2.0 * math.pi)
     return dip.B0, dip.beta_m, eta_m0

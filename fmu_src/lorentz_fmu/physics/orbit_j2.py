@@ -52,7 +52,9 @@ def j2_rates(
     )
 
 
-def elements_at(el: Elements, t: float, j2: float = J2_EARTH, r_eq: float = R_EARTH) -> tuple[Elements, float]:
+def elements_at(
+    el: Elements, t: float, j2: float = J2_EARTH, r_eq: float = R_EARTH
+) -> tuple[Elements, float]:
     """(elements with Ω and ω advanced to t [s], M(t) [rad]): the secular drift from the mean
     elements ``el`` that hold at t = 0 (f0 then still the true anomaly at t = 0)."""
     rates = j2_rates(el.a, el.e, el.inc, el.mu, j2, r_eq)
@@ -84,7 +86,8 @@ def mean_elements(el: Elements, j2: float = J2_EARTH, r_eq: float = R_EARTH) -> 
     """Elements with the semi-major axis made mean to first order in J2 (Kozai 1959, the
     short-period part of a), the others kept: the osculating values at t = 0 in ``el``.
 
-    a_mean = a − (J2 R_E²/a) [(1 − (3/2) sin² i)((a/r)³ − (1 − e²)^(−3/2)) + (3/2) sin² i (a/r)³ cos 2(ω + f)].
+    a_mean = a − (J2 R_E²/a) [(1 − (3/2) sin² i)((a/r)³ − (1 − e²)^(−3/2))
+                              + (3/2) sin² i (a/r)³ cos 2(ω + f)].
     The other elements' short-period parts stay bounded (≤ J2 R_E²/a in position); that of a,
     left in, changes the mean motion by (3/2) δa/a and so grows along-track.
     """
