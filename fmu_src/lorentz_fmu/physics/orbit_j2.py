@@ -10,13 +10,13 @@ Rates (Vallado, Fundamentals of Astrodynamics and Applications, 4th ed., eq. 9-4
     dω/dt =  (3/4) n k (4 − 5 sin² i)
     dM/dt =  n [1 + (3/4) k sqrt(1 − e²) (3 cos² i − 1)]      (3 cos² i − 1 = 2 − 3 sin² i)
 
-These hold for mean elements. What is left out: the short-period terms, of order
-J2 R_E²/a in position (6.2 km for a = 7128 km; the radial and along-track parts of a
-circular orbit are ≤ (3/4) J2 R_E²/a · (1 + 2 sin² i) or so, the whole is measured in the
-tests), the long-period terms and J2² (relative 1e-3 of the rates), and higher zonals.
-Elements given as osculating values at t = 0 differ from the mean ones by these short-period
-terms; in a the difference changes the mean motion and so grows along-track linearly in
-time (about 200 km a day at 750 km, 25°): :func:`mean_elements` removes it to first order.
+These hold for mean elements. What is left out: J2's short-period terms (order
+J2 R_E²/a = 6.2 km in position at a = 7128 km), the long-period terms and J2² (relative 1e-3
+of the rates), higher zonals, drag. Elements given as osculating values at t = 0 differ from
+the mean ones by the short-period terms: in e, i, Ω, ω, M that gives a bounded error of the
+same order (measured 16 km over a day at 750 km, 25°, against a numerical J2 integration); in
+a it changes the mean motion by (3/2) δa/a and so grows along-track, by up to 1.5 δa n t
+(up to 230 km a day at 750 km, 25°): :func:`mean_elements` removes it to first order.
 """
 
 import math
@@ -25,7 +25,9 @@ from typing import NamedTuple
 from .constants import R_EARTH
 from .orbit import Elements, OrbitState, initial_mean_anomaly, propagate
 
-J2_EARTH = 1.08262668e-3  # 1, Earth's second zonal harmonic (Vallado, 4th ed., Table D-3; EGM-96 class value)
+J2_EARTH = (
+    1.08262668e-3  # 1, Earth's second zonal harmonic, −√5 C̄20 of EGM-96 (the value of Vallado and issue 12)
+)
 
 
 class J2Rates(NamedTuple):
@@ -69,9 +71,10 @@ def propagate_j2(
     drift: Ω, ω and M advance linearly (:func:`j2_rates`), then Kepler (:func:`orbit.propagate`).
 
     The result is :class:`orbit.OrbitState`; its velocity is the Kepler velocity of the drifting
-    ellipse (it omits the drift's own contribution, ω̇ and Ω̇ times r, ≤ 2e-6 rad/s · r ≈ 15 m/s
-    along-track at 7000 km, which the mean motion's correction in M takes into account for the
-    position), and f is the true anomaly from the drifted perigee, continuous from f0.
+    ellipse, which differs from dr/dt of the drifting position by ω̇, Ω̇ and the J2 part of Ṁ
+    times r (15 m/s at 750 km); both are within J2's short-period velocity terms (measured 14 and
+    18 m/s from a numerical J2 integration at 25° and 98.4°, 0.2% of 7.5 km/s). f is the true
+    anomaly from the drifted perigee, continuous from f0.
     Pass ``M0`` (from :func:`orbit.initial_mean_anomaly`) to skip recomputing it.
     """
     rates = j2_rates(el.a, el.e, el.inc, el.mu, j2, r_eq)
