@@ -285,6 +285,17 @@ def test_truncation_converges():
     assert diff(12) < diff(8) < diff(4) < diff(1)
 
 
+def test_the_shipped_file_is_iagas_as_ppigrf_ships_it():
+    from pathlib import Path
+
+    ours = Path(igrf.DEFAULT_FILE).read_bytes()
+    theirs = (Path(ppigrf.__file__).parent / "IGRF14.shc").read_bytes()
+    assert ours == theirs
+    model = igrf.load_coefficients()
+    assert model.nmax == 13 and model.years[0] == 1900.0 and model.years[-1] == 2030.0
+    assert len(model.years) == 27
+
+
 def test_parser_names_the_bad_line():
     text = "# c\n1 2 2 2 1\n 2000.0 2005.0\n1 0 -29600 -29500\n1 1 -1700\n"
     with pytest.raises(ValueError, match=r"line 5: n = 1, m = 1 with 1 values"):

@@ -80,8 +80,8 @@ def test_secular_rates_match_a_numerical_integration_over_a_day(el, check_argp):
 
 
 def test_sun_synchronous_node_turns_with_the_sun():
-    # At 750 km the sun-synchronous inclination is 98.4° (e.g. Wertz & Larson, SMAD, Fig. 6-12;
-    # Vallado, 4th ed., Fig. 9-10): the node turns 360° in a tropical year, 0.9856°/day.
+    # A sun-synchronous node turns 360° in a tropical year, 0.9856°/day; the design tables of
+    # sun-synchronous orbits give 98.4° for 750 km circular.
     rate = j2_rates(SUN_SYNCHRONOUS.a, 0.0, SUN_SYNCHRONOUS.inc, MU_EARTH).raan_dot
     assert rate * DAY / DEG == pytest.approx(360.0 / 365.2422, rel=0.01)
 
