@@ -119,10 +119,14 @@ def test_position_stays_within_the_short_period_amplitude_over_a_day(el):
 
 @pytest.mark.slow
 def test_position_over_ten_days():
+    # Over ten days the first-order mean a leaves a residual of ~13 m (the orbit average of the
+    # integrated a differs from mean_elements' by that much: second order in J2), a mean-motion
+    # error of (3/2) 13 m / a = 2.7e-6, i.e. ~1.8 km a day along-track. Bound: the one-day bound
+    # plus 3 km a day (measured: 36 km after ten days, 16 km in the first).
     t, r, _ = _integrate(REFERENCE, 10 * DAY, 20001)
     mean = mean_elements(REFERENCE)
     d = np.array([np.linalg.norm(np.array(propagate_j2(mean, tk).r_N) - r[k]) for k, tk in enumerate(t)])
-    assert d.max() < 6.0 * J2_EARTH * R_EARTH**2 / REFERENCE.a, f"{d.max() / KM:.2f} km"
+    assert d.max() < 4.0 * J2_EARTH * R_EARTH**2 / REFERENCE.a + 10 * 3 * KM, f"{d.max() / KM:.2f} km"
 
 
 def test_without_j2_it_is_kepler():
