@@ -50,10 +50,17 @@ def test_iso_forms_offsets_and_leap_second():
     assert epoch.jd_from_iso("2026-12-13T00:00") == z
     assert epoch.jd_from_iso("2026-12-13T02:00:00+02:00") == pytest.approx(z, abs=1e-9)
     assert epoch.jd_from_iso("2026-12-12T23:59:60Z") == pytest.approx(z, abs=1e-9)
+    assert epoch.jd_from_iso("2026-12-12T19:00:00-05:00") == pytest.approx(z, abs=1e-9)
+    assert epoch.jd_from_iso("2026-12-13 00:00:00.5") == pytest.approx(z + 0.5 / 86400, abs=1e-10)
+    assert epoch.jd_from_iso(" 2026-12-13T00:00:00.000000001z ") == pytest.approx(z, abs=1e-10)
     assert epoch.iso_from_jd(epoch.jd_from_iso("2026-12-13T05:06:07.25Z")) == "2026-12-13T05:06:07.250Z"
 
 
-@pytest.mark.parametrize("bad", ["tomorrow", "2026-13-01T00:00:00Z", "", "2026-12-13T25:00:00Z"])
+@pytest.mark.parametrize(
+    "bad",
+    ["tomorrow", "2026-13-01T00:00:00Z", "", "2026-12-13T25:00:00Z", "2026-02-30", "2026-12-13T00:00:61Z",
+     "2026-12-13T00:00:00+25:00", "2026-12-13T00:00:00Q"],
+)  # fmt: skip
 def test_bad_date_text_names_jd0_and_the_text(bad):
     with pytest.raises(ValueError, match=r"jd0: .* is not an ISO 8601") as info:
         epoch.jd_from_iso(bad)

@@ -252,13 +252,15 @@ def test_poles_are_finite_and_continuous():
 
 
 def test_dates_outside_1900_2030_are_refused_with_the_date_and_range():
-    with pytest.raises(ValueError, match=r"1899-12-31.*1900-01-01 to 2030-01-01"):
+    with pytest.raises(
+        ValueError, match=r"jd0 \+ t \(t = 0.0 s\): 2415019.5 \(1899-12-31.*1900-01-01 to 2030-01-01"
+    ):
         igrf.field_N((7e6, 0.0, 0.0), epoch.jd_from_iso("1899-12-31T00:00:00Z"), 0.0)
     jd = epoch.jd_from_iso("2029-12-31T00:00:00Z")
     igrf.field_N((7e6, 0.0, 0.0), jd, 0.0)  # inside
-    with pytest.raises(ValueError, match=r"2030-01-01T12:00:00.000Z.*valid range"):
+    with pytest.raises(ValueError, match=r"t = 129600.0 s\): .*2030-01-01T12:00:00.000Z.*valid range"):
         igrf.field_N((7e6, 0.0, 0.0), jd, 1.5 * 86400.0)  # the run leaves the range
-    with pytest.raises(ValueError, match=r"2031-01-01T00:00:00.000Z.*1900-01-01 to 2030-01-01"):
+    with pytest.raises(ValueError, match=r"date: .*2031-01-01T00:00:00.000Z.*1900-01-01 to 2030-01-01"):
         igrf.field_earth_fixed((7e6, 0.0, 0.0), epoch.jd_from_iso("2031-01-01"))
     with pytest.raises(ValueError, match=r"jd0: .*valid range"):
         igrf.dipole_parameters(epoch.jd_from_iso("2040-01-01"))

@@ -20,6 +20,7 @@ the accuracy of IGRF itself.
 
 import datetime as _dt
 import math
+import re
 
 from .vec import Mat3, Vec3
 
@@ -43,33 +44,45 @@ def _datetime_to_jd(when: _dt.datetime) -> float:
     return when.toordinal() + _JD_ORDINAL_OFFSET + day_seconds / SECONDS_PER_DAY
 
 
+# ISO 8601 extended format, parsed here rather than by datetime.fromisoformat, whose accepted
+# forms differ between Python 3.10 and 3.11 (3.10 takes no 'Z' and only 3 or 6 decimals).
+_ISO = re.compile(
+    r"(\d{4})-(\d{2})-(\d{2})"
+    r"(?:[Tt ](\d{2}):(\d{2})(?::(\d{2})(?:[.,](\d+))?)?)?"
+    r"(Z|z|[+-]\d{2}(?::?\d{2})?)?"
+)
+
+
 def jd_from_iso(text: str) -> float:
     """d: Julian date (UTC) of an ISO 8601 date-time, e.g. ``"2026-12-13T00:00:00Z"``.
 
-    Accepted: a date (``2026-12-13``, midnight), a date and time with or without seconds and
-    fractions, with ``Z``, an offset (``+02:00``, converted to UTC) or none (read as UTC).
-    A leap second ``23:59:60`` is read as the next day's 00:00:00: a Julian date in UTC
-    cannot tell them apart. Raises ValueError naming the text otherwise.
+    Accepted (extended format): a date (``2026-12-13``, midnight), a date and time with or
+    without seconds and decimals, with ``Z``, an offset (``+02:00``, converted to UTC) or none
+    (read as UTC). A leap second ``23:59:60`` is read as the next minute's start: a Julian date
+    in UTC cannot tell them apart. Raises ValueError naming jd0 and the text otherwise.
     """
     raw = text.strip()
-    s = raw
-    if s.endswith(("Z", "z")):
-        s = s[:-1] + "+00:00"
-    leap = False
-    # datetime refuses second 60; read it as 59 and add the second back.
-    if len(s) >= 19 and s[10:11] in ("T", "t", " ") and s[16:19] == ":60":
-        s = s[:17] + "59" + s[19:]
-        leap = True
+    match = _ISO.fullmatch(raw)
+    error = ValueError(f"jd0: {raw!r} is not an ISO 8601 UTC date-time; expected e.g. '2026-12-13T00:00:00Z'")
+    if match is None:
+        raise error
+    year, month, day, hh, mm, ss, frac, zone = match.groups()
+    second = int(ss or 0)
+    if second > 60 or (second == 60 and frac):
+        raise error
     try:
-        when = _dt.datetime.fromisoformat(s)
+        when = _dt.datetime(int(year), int(month), int(day), int(hh or 0), int(mm or 0), min(second, 59))
     except ValueError:
-        raise ValueError(
-            f"jd0: {raw!r} is not an ISO 8601 UTC date-time; expected e.g. '2026-12-13T00:00:00Z'"
-        ) from None
-    if when.tzinfo is not None:
-        when = when.astimezone(_dt.timezone.utc).replace(tzinfo=None)
-    jd = _datetime_to_jd(when)
-    return jd + 1.0 / SECONDS_PER_DAY if leap else jd
+        raise error from None
+    seconds = (second - min(second, 59)) + (float("0." + frac) if frac else 0.0)
+    if zone and zone not in ("Z", "z"):
+        sign = 1 if zone[0] == "+" else -1
+        digits = zone[1:].replace(":", "")
+        offset_min = int(digits[:2]) * 60 + int(digits[2:] or 0)
+        if offset_min >= 24 * 60:
+            raise error
+        seconds -= sign * offset_min * 60.0
+    return _datetime_to_jd(when) + seconds / SECONDS_PER_DAY
 
 
 def iso_from_jd(jd: float) -> str:

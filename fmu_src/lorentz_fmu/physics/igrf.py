@@ -95,13 +95,13 @@ def load_coefficients(path: str = DEFAULT_FILE) -> IGRFModel:
         return parse_shc(f.read(), os.path.basename(path))
 
 
-def check_jd(jd: float, model: IGRFModel | None = None) -> None:
-    """Raise ValueError naming the date and the valid range if the model (IGRF-14: 1900-2030)
-    does not cover the Julian date jd [d] (UTC)."""
+def check_jd(jd: float, model: IGRFModel | None = None, what: str = "jd0") -> None:
+    """Raise ValueError naming the date (``what``, its JD and ISO text) and the valid range if
+    the model (IGRF-14: 1900-01-01 to 2030-01-01) does not cover the Julian date jd [d] (UTC)."""
     model = model or load_coefficients()
     if not (model.jds[0] <= jd <= model.jds[-1]):
         raise ValueError(
-            f"jd0: {jd} ({iso_from_jd(jd)}) is outside IGRF's valid range "
+            f"{what}: {jd} ({iso_from_jd(jd)}) is outside IGRF's valid range "
             f"{iso_from_jd(model.jds[0])[:10]} to {iso_from_jd(model.jds[-1])[:10]}"
         )
 
@@ -114,7 +114,7 @@ def coefficients_at(
     epochs or a degree outside 1..model.nmax.
     """
     model = model or load_coefficients()
-    check_jd(jd, model)
+    check_jd(jd, model, "date")
     if not (isinstance(nmax, int) and 1 <= nmax <= model.nmax):
         raise ValueError(f"nmax = {nmax!r} is outside the valid range 1-{model.nmax}")
     ts = model.jds
@@ -232,6 +232,7 @@ def field_N(r_N: Vec3, jd0: float, t: float, nmax: int = NMAX, model: IGRFModel 
     """T: IGRF's B in N at r_N [m], t [s] after the epoch jd0 [d] (UTC): rotate into the
     Earth-fixed frame by θ(jd0 + t) (:func:`epoch.gmst`), evaluate, rotate back."""
     jd = jd0 + t / 86400.0
+    check_jd(jd, model, f"jd0 + t (t = {t} s)")
     theta = gmst(jd)
     B_E = field_earth_fixed(N_to_earth_fixed(r_N, theta), jd, nmax, model)
     return earth_fixed_to_N(B_E, theta)
@@ -272,6 +273,7 @@ def dipole_parameters(jd0: float, model: IGRFModel | None = None) -> tuple[float
     7.2921158e-5 rad/s: they part by 1e-12 rad/s, 1e-7 rad a day. The coefficients are those
     of jd0, held over the run (their secular variation is ≤ 0.03% of B0 a year).
     """
+    check_jd(jd0, model)
     dip = centred_dipole(jd0, model)
     eta_m0 = (gmst(jd0) + dip.lon_pole + 0.5 * math.pi) % (2.0 * math.pi)
     return dip.B0, dip.beta_m, eta_m0
