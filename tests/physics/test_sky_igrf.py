@@ -307,3 +307,9 @@ def test_parser_names_the_bad_line():
     w = 366.0 / 1827.0  # 2001-01-01 is 366 of the 1827 days from 2000-01-01 to 2005-01-01
     assert g[1] == pytest.approx(-29600.0 + 100.0 * w, abs=1e-9)
     assert g[2] == pytest.approx(-1700.0 + 100.0 * w, abs=1e-9)
+
+
+@pytest.mark.parametrize("pos", [(0.0, 0.0, 0.0), (math.nan, 7e6, 0.0), (math.inf, 0.0, 0.0)])
+def test_the_centre_and_non_finite_positions_are_refused(pos):
+    with pytest.raises(ValueError, match=r"position r_E = .* finite position off the centre"):
+        igrf.field_earth_fixed(pos, JD_2026)

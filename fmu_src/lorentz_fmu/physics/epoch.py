@@ -86,11 +86,15 @@ def jd_from_iso(text: str) -> float:
 
 
 def iso_from_jd(jd: float) -> str:
-    """ISO 8601 UTC text of a Julian date [d], to the millisecond, ending in ``Z``."""
-    days = jd - _JD_ORDINAL_OFFSET
-    ordinal = math.floor(days)
-    ms = round((days - ordinal) * SECONDS_PER_DAY * 1000.0)
-    when = _dt.datetime.fromordinal(ordinal) + _dt.timedelta(milliseconds=ms)
+    """ISO 8601 UTC text of a Julian date [d], to the millisecond, ending in ``Z``; for a date
+    outside the years 1-9999 (or not finite), a phrase saying so, for error messages."""
+    try:
+        days = jd - _JD_ORDINAL_OFFSET
+        ordinal = math.floor(days)
+        ms = round((days - ordinal) * SECONDS_PER_DAY * 1000.0)
+        when = _dt.datetime.fromordinal(ordinal) + _dt.timedelta(milliseconds=ms)
+    except (ValueError, OverflowError):
+        return "not a date of the years 1-9999"
     return when.isoformat(timespec="milliseconds") + "Z"
 
 

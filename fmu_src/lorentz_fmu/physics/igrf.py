@@ -186,8 +186,8 @@ def field_earth_fixed_from(r_E: Vec3, g: tuple[float, ...], h: tuple[float, ...]
     x, y, z = r_E
     rho = math.hypot(x, y)
     r = math.hypot(rho, z)
-    if not r > 0.0:
-        raise ValueError(f"position r_E = {r_E} m: the field is not defined at the centre")
+    if not (0.0 < r < math.inf):
+        raise ValueError(f"position r_E = {r_E} m: the field needs a finite position off the centre")
     cos_t, sin_t = z / r, rho / r
     cos_p, sin_p = (x / rho, y / rho) if rho > 0.0 else (1.0, 0.0)
     P, dP, Q = schmidt_legendre(nmax, cos_t, sin_t)
