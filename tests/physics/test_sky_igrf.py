@@ -313,3 +313,28 @@ def test_parser_names_the_bad_line():
 def test_the_centre_and_non_finite_positions_are_refused(pos):
     with pytest.raises(ValueError, match=r"position r_E = .* finite position off the centre"):
         igrf.field_earth_fixed(pos, JD_2026)
+
+
+def test_igrf_runs_on_the_standard_library_alone():
+    # What the FMU runs: reading the shipped file and evaluating, with host libraries blocked.
+    import subprocess
+    import sys
+    import textwrap
+
+    code = """
+        import importlib.abc, sys
+
+        class Block(importlib.abc.MetaPathFinder):
+            def find_spec(self, name, path=None, target=None):
+                if name.split(".")[0] in ("numpy", "scipy", "fmpy", "pandas", "ppigrf", "matplotlib"):
+                    raise ImportError(f"host library {name} imported")
+
+        sys.meta_path.insert(0, Block())
+        from lorentz_fmu.physics import igrf, sky
+        B = igrf.field_N((7e6, 1e6, 2e6), 2461387.5, 60.0)
+        print(sum(b * b for b in B) ** 0.5)
+    """
+    proc = subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True)
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    size = math.sqrt(sum(b * b for b in igrf.field_N((7e6, 1e6, 2e6), 2461387.5, 60.0)))
+    assert float(proc.stdout) == pytest.approx(size, rel=1e-15)
