@@ -48,6 +48,7 @@ Fmi2Slave subclass it finds among those locals. That second run is the per-insta
 import ctypes
 import importlib
 import importlib.util
+import math
 import os
 import sys
 
@@ -70,6 +71,19 @@ def _bundled_slave_class():
         sys.modules[_NAME] = package
         spec.loader.exec_module(package)
     return getattr(importlib.import_module(_NAME + ".{module}"), _CLASS)
+
+
+def _same(a, b):
+    """True if a and b are equal down to the bits (a -0.0 is not a 0.0, a NaN not itself)."""
+    if type(a) is not type(b):
+        return False
+    if isinstance(a, float):
+        return a == b and math.copysign(1.0, a) == math.copysign(1.0, b)
+    if isinstance(a, dict):
+        return list(a) == list(b) and all(_same(a[k], b[k]) for k in a)
+    if isinstance(a, (list, tuple)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b))
+    return isinstance(a, (int, str, bool, type(None))) and a == b
 
 
 def _forget_resources_path():
@@ -124,7 +138,19 @@ def _binary_of(resources):
 
 if globals() is locals():
     # A normal import: the loader's first in this process, or pythonfmu's builder.
-    {cls} = _bundled_slave_class()
+    class {cls}(_bundled_slave_class()):
+        # pythonfmu 0.7.0's fmi2GetFMUstate into an existing state pointer overwrites it with
+        # the new state without releasing the old one (0.5-1 kB lost per call). Handing back
+        # the object returned last when the state is exactly the same loses nothing in the
+        # round trips that do that (get, set, get again); a changed state is still lost.
+        def _get_fmu_state(self):
+            state = super()._get_fmu_state()
+            last = self.__dict__.get("_last_fmu_state")
+            if last is not None and _same(last, state):
+                return last
+            self._last_fmu_state = state
+            return state
+
     # The loader's scan below finds no class, so it loads the attribute named "". Each class it
     # inspects it leaks a list of its __mro__, each entry's repr and UTF-8 bytes and the name's
     # bytes (1.3 kB per fmi2Instantiate for the slave class and pathlib.Path, then imported here).
