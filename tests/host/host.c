@@ -111,6 +111,14 @@ int main(int argc, char** argv)
     }
     CHECK(terminate(c));
     free_instance(c);
+    /* pythonfmu 0.7.0 (it started Python here) resets its interpreter guard from an unload hook
+     * that, at exit(), runs after the C++ runtime has destroyed the guard: a write into freed
+     * heap, now and then a glibc abort. Resetting it here, after the last instance, finalizes
+     * Python in order and leaves the hook nothing to do. Other FMUs do not export this. */
+    void (*finalize_python)(void) = (void (*)(void))dlsym(lib, "finalizePythonInterpreter");
+    if (finalize_python) {
+        finalize_python();
+    }
     fflush(stdout);
     return 0;
 }
