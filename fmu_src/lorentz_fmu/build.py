@@ -90,8 +90,8 @@ def _forget_resources_path():
     """Undo pythonfmu's sys.path entry for this instance (one per fmi2Instantiate, never removed:
     2,000 instances made sys.path 2,000 entries longer). The import is done by now."""
     res = sys.path[0] if sys.path else None
-    if not isinstance(res, str) or not os.path.isfile(os.path.join(res, "slavemodule.txt")):
-        return None
+    if not isinstance(res, str) or _module_named_in(res) != __name__:
+        return None  # not this unit's entry (another thread's instantiation put its own first)
     del sys.path[0]
     sys.path_importer_cache.pop(res, None)
     # PyList_Insert(sys.path, 0, PyUnicode_FromString(..)) kept the new string's own reference:
@@ -99,6 +99,14 @@ def _forget_resources_path():
     if sys.getrefcount(res) == 3:
         ctypes.pythonapi.Py_DecRef(ctypes.py_object(res))
     return str(res)
+
+
+def _module_named_in(resources):
+    try:
+        with open(os.path.join(resources, "slavemodule.txt")) as f:
+            return f.readline().strip()
+    except OSError:
+        return None
 
 
 def _drop_interpreter_guard(resources):
