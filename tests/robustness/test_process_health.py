@@ -247,3 +247,40 @@ def test_soak_of_fresh_processes_has_no_abnormal_exit(fmu_dir):
 def test_soak_of_200_fresh_processes_has_no_abnormal_exit(fmu_dir):
     out = _soak(200, 300, fmu_dir)
     assert "200 runs" in out and ", 0 abnormal exits" in out, out
+
+
+# --- exit of a C host under valgrind --------------------------------------------------------
+# There pythonfmu started Python itself, so the FMU leaves its guard alone (resetting it would
+# finalize Python under the call); tests/host/host.c resets it after its last instance.
+@pytest.mark.slow
+@requires_valgrind
+@linux_only
+def test_c_host_exit_writes_nothing_into_freed_memory(attitude_fmu, tmp_path):
+    import zipfile
+
+    import fmpy
+    from fmpy import read_model_description
+
+    cc = shutil.which("cc") or shutil.which("gcc")
+    if cc is None:
+        pytest.skip("no C compiler")
+    host = tmp_path / "host"
+    c_code = Path(fmpy.__file__).parent / "c-code"
+    subprocess.run(
+        [cc, "-O1", "-o", str(host), str(HERE.parent / "host" / "host.c"), f"-I{c_code}", "-ldl"], check=True
+    )
+    env_lines = subprocess.run(
+        [sys.executable, "-m", "lorentz_fmu.cli", "host-env"], capture_output=True, text=True, check=True
+    ).stdout.splitlines()
+    env = dict(line.removeprefix("export ").split("=", 1) for line in env_lines)
+    unzipped = tmp_path / "unit"
+    zipfile.ZipFile(attitude_fmu).extractall(unzipped)
+    md = read_model_description(str(attitude_fmu))
+    args = [str(host), str(unzipped), "RigidBodyAttitude", md.guid, "0.1", "3", "0"]
+    proc = subprocess.run(
+        ["valgrind", *args], capture_output=True, text=True, timeout=600, env={**env, "PATH": "/usr/bin:/bin"}
+    )
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    assert len(proc.stdout.splitlines()) == 4  # t = 0 and three steps
+    errors = _valgrind_errors_in(proc.stderr, "binaries/linux64/")
+    assert not errors, "memcheck errors in the FMU's library:\n" + "\n".join(errors)[:4000]
