@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import atexit
-import shutil
+import errno
+import os
+import signal
 import sys
-import tempfile
+import threading
 import time
 from collections.abc import Sequence
 from pathlib import Path
@@ -43,25 +44,90 @@ class _Progress:
             print(file=sys.stderr)
 
 
+class _Stopped(BaseException):
+    """SIGINT or SIGTERM outside the run (while loading or building); no unit is loaded then."""
+
+    def __init__(self, signum: int):
+        super().__init__(signum)
+        self.signum = signum
+
+
+def _raise_stopped(signum: int, frame) -> None:
+    raise _Stopped(signum)
+
+
+def _signal_name(signum: int) -> str:
+    try:
+        return signal.Signals(signum).name
+    except ValueError:
+        return f"signal {signum}"
+
+
+def _check_output(path: Path, option: str) -> None:
+    """Refuse, before the run, a place where the result could not be written; creates nothing."""
+    from .scenario import ScenarioError
+
+    if path.is_dir():
+        raise ScenarioError(f"{option} {path}: is a folder")
+    if not path.parent.is_dir():
+        raise ScenarioError(f"{option} {path}: the folder {path.parent} does not exist")
+    try:
+        created = not path.exists()
+        flags = os.O_WRONLY | (os.O_CREAT | os.O_EXCL if created else os.O_APPEND | os.O_NONBLOCK)
+        fd = os.open(path, flags, 0o644)
+        try:
+            os.write(fd, b"")  # a device that takes nothing (/dev/full) says so now
+        finally:
+            os.close(fd)
+            if created:
+                os.unlink(path)
+    except OSError as exc:
+        if exc.errno == errno.ENXIO:  # a FIFO whose reader is not there yet
+            return
+        raise ScenarioError(f"{option} {path}: cannot write there: {exc.strerror}") from None
+
+
+def _check_plot_format(path: Path) -> None:
+    from matplotlib.backend_bases import FigureCanvasBase
+
+    from .scenario import ScenarioError
+
+    kinds = sorted(FigureCanvasBase.get_supported_filetypes())
+    if path.suffix[1:].lower() not in kinds:
+        raise ScenarioError(
+            f"--plot {path}: matplotlib cannot write a {path.suffix or 'suffix-less'} file "
+            f"(it writes .{', .'.join(kinds)})"
+        )
+
+
 def _cmd_simulate(args: argparse.Namespace) -> int:
+    from . import scenario as scn
+
+    sc = None
+    try:
+        if Path(args.scenario).suffix.lower() == ".ssp":
+            from .ssp import load_ssp
+
+            overrides = dict(_split_ssv(text) for text in args.ssv)
+            sc = load_ssp(args.scenario, overrides)  # its FMUs in a folder that goes with it
+        elif args.ssv:
+            raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
+        else:
+            sc = scn.load(args.scenario, build_dir=args.build_dir)
+        return _simulate(args, sc)
+    finally:
+        if sc is not None and sc.resources is not None:
+            sc.resources.cleanup()
+
+
+def _simulate(args: argparse.Namespace, sc) -> int:
     from fmpy.util import write_csv
 
     from . import scenario as scn
     from .build import ensure_built
-    from .cosim import CoSimulationError, simulate
+    from .cosim import CoSimulationError, InterruptedRunError, SignalLatch, simulate
     from .plot import plot_columns, plot_coupled
 
-    if str(args.scenario).endswith(".ssp"):
-        from .ssp import load_ssp
-
-        overrides = dict(_split_ssv(text) for text in args.ssv)
-        workdir = tempfile.mkdtemp(prefix="lorentz_fmu_ssp_")  # the package's FMUs, removed at exit
-        atexit.register(shutil.rmtree, workdir, ignore_errors=True)
-        sc = load_ssp(args.scenario, overrides, workdir=workdir)
-    elif args.ssv:
-        raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
-    else:
-        sc = scn.load(args.scenario, build_dir=args.build_dir)
     scn.apply_overrides(sc, args.stop, args.step, args.set)
     if args.scheme:
         sc.scheme = args.scheme
@@ -82,32 +148,49 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         sc.outputs += [c for c in plot_columns(torque, attitude) if c not in sc.outputs]
     scn.validate(sc)
     out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}.csv")
+    _check_output(out, "--out")
+    if args.plot:
+        _check_plot_format(Path(args.plot))
+        _check_output(Path(args.plot), "--plot")
     progress = _Progress(Path(args.scenario).stem)
     started = time.perf_counter()
-    try:
-        result = simulate(progress=progress, **sc.run_kwargs())
-    except CoSimulationError as exc:
+    # From here to the files written, SIGINT and SIGTERM only set latch.signum: the run stops
+    # at the next step boundary and what it has is written.
+    with SignalLatch((signal.SIGINT, signal.SIGTERM)) as latch:
+        try:
+            result = simulate(progress=progress, interrupt=latch, **sc.run_kwargs())
+        except CoSimulationError as exc:
+            progress.close()
+            write_csv(str(out), exc.result)
+            n = len(exc.result)
+            if isinstance(exc, InterruptedRunError):
+                print(f"lorentz-fmu simulate: {exc}; the {n} rows recorded are in {out}", file=sys.stderr)
+                return 128 + exc.signum
+            print(
+                f"lorentz-fmu simulate: {exc}; the {n} rows recorded before the failure are in {out}",
+                file=sys.stderr,
+            )
+            return 1
         progress.close()
-        write_csv(str(out), exc.result)
-        print(f"lorentz-fmu simulate: {exc}", file=sys.stderr)
+        elapsed = time.perf_counter() - started
+        write_csv(str(out), result)
+        n = len(result) - 1
         print(
-            f"lorentz-fmu simulate: the {len(exc.result)} rows recorded before the failure are in {out}",
+            f"{n} steps of {sc.step:g} s to t = {result['time'][-1]:g} s in {elapsed:.1f} s "
+            f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}, scheme {sc.scheme}; wrote {out}"
+        )
+        if args.plot:
+            q = sc.parameters.get(torque, {}).get("Q", "default")
+            title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s, {sc.frame}-frame torque"
+            plot_coupled(result, args.plot, torque, attitude, title=title)
+            print(f"wrote {args.plot}")
+    if latch.signum:  # arrived after the last step: everything is written
+        print(
+            f"lorentz-fmu simulate: stopped by {_signal_name(latch.signum)} after the run; "
+            f"all {len(result)} rows are in {out}",
             file=sys.stderr,
         )
-        return 1
-    progress.close()
-    elapsed = time.perf_counter() - started
-    write_csv(str(out), result)
-    n = len(result) - 1
-    print(
-        f"{n} steps of {sc.step:g} s to t = {result['time'][-1]:g} s in {elapsed:.1f} s "
-        f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}, scheme {sc.scheme}; wrote {out}"
-    )
-    if args.plot:
-        q = sc.parameters.get(torque, {}).get("Q", "default")
-        title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s, {sc.frame}-frame torque"
-        plot_coupled(result, args.plot, torque, attitude, title=title)
-        print(f"wrote {args.plot}")
+        return 128 + latch.signum
     return 0
 
 
@@ -195,12 +278,24 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_cc.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
     p_cc.set_defaults(func=_cmd_cross_check)
     args = parser.parse_args(argv)
+    previous = {}
+    if args.command == "simulate" and threading.current_thread() is threading.main_thread():
+        # Before and after the run (no unit loaded), a signal ends the command at once, with
+        # its temporary folders removed; during the run simulate() defers it to a step boundary.
+        for s in (signal.SIGINT, signal.SIGTERM):
+            previous[s] = signal.signal(s, _raise_stopped)
     try:
         return args.func(args)
+    except _Stopped as exc:
+        print(f"lorentz-fmu {args.command}: stopped by {_signal_name(exc.signum)}", file=sys.stderr)
+        return 128 + exc.signum
     except (ValueError, OSError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"lorentz-fmu {args.command}: error: {msg}", file=sys.stderr)
         return 2
+    finally:
+        for s, handler in previous.items():
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
 
 
 if __name__ == "__main__":

@@ -19,9 +19,15 @@
   for three times the cost of a step.
 - Results: a structured numpy array, ``time`` first, then ``instance.variable`` columns,
   which ``fmpy.util.write_csv`` and ``fmpy.util.plot_result`` accept.
-- Failure: a unit's Discard, Error or Fatal stops the run with :class:`CoSimulationError`,
-  naming the unit, the time and the unit's logged reason; it carries the rows so far.
-  Every unit is terminated and freed, whatever happens.
+- Failure: a unit's Discard, Error or Fatal from any call (instantiation, initialization,
+  get, set, doStep, state save and restore) stops the run with :class:`CoSimulationError`,
+  naming the unit (instance and FMU), the time and the unit's logged reason; it carries the
+  rows so far. Every unit is freed, whatever happens; one that answered Error or Fatal is
+  not terminated (the FMI 2.0 state machine allows only fmi2FreeInstance then).
+- Interruption: with ``interrupt`` (a :class:`SignalLatch`), a signal ends the run at the next
+  step boundary with :class:`InterruptedRunError`, which carries the rows so far.
+- Memory: the rows are held in memory; a run that would need more than
+  ``MAX_RESULT_BYTES`` is refused before any unit is loaded.
 
 The exchange uses preallocated ctypes arrays: a connection group's values go from the
 source's fmi2GetReal to the target's fmi2SetReal through one buffer.
@@ -31,6 +37,8 @@ from __future__ import annotations
 
 import ctypes
 import math
+import signal
+import threading
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -50,6 +58,10 @@ ALGORITHMS = ("gauss-seidel", "jacobi")
 # "predictor-corrector" (a step with extrapolated rates predicts the values at t + h; every
 # unit is rolled back with fmi2SetFMUstate and steps again with the rate (x(t+h) - x(t)) / h).
 SCHEMES = ("hold", "extrapolate", "predictor-corrector")  # and "auto": the best the units allow
+# The result is one in-memory array (the API's contract; fmpy.util's writers and plots take
+# it whole), so a run whose rows would not fit is refused up front rather than failing in
+# numpy or, worse, swapping. 2 GiB is 3.3e7 rows of the reference scenario's 16 columns.
+MAX_RESULT_BYTES = 2 * 1024**3
 
 
 @dataclass(frozen=True)
@@ -91,6 +103,59 @@ class CoSimulationError(RuntimeError):
     def __init__(self, message: str, result: np.ndarray):
         super().__init__(message)
         self.result = result
+
+
+class InterruptedRunError(CoSimulationError):
+    """A signal ended the run at a step boundary; ``signum`` is the signal, ``result`` the rows so far."""
+
+    def __init__(self, message: str, result: np.ndarray, signum: int):
+        super().__init__(message, result)
+        self.signum = signum
+
+
+class SignalLatch:
+    """While entered, the given signals only record themselves in ``signum`` (the first one
+    wins); the driver looks at it between steps.
+
+    A Python signal handler runs in the main thread between bytecodes, which during a run is
+    mostly inside a unit's own Python code (pythonfmu runs it in this interpreter): the
+    default SIGINT handler's KeyboardInterrupt there becomes fmi2Fatal and leaves the unit
+    half-released. Installing handlers needs the main thread; elsewhere this does nothing.
+    """
+
+    def __init__(self, signals: Sequence[int] = (signal.SIGINT, signal.SIGTERM)):
+        self.signals = tuple(signals)
+        self.signum = 0
+        self._previous: dict[int, object] = {}
+
+    def _record(self, signum: int, frame) -> None:
+        if not self.signum:
+            self.signum = signum
+
+    def __enter__(self) -> SignalLatch:
+        if threading.current_thread() is threading.main_thread():
+            for s in self.signals:
+                self._previous[s] = signal.signal(s, self._record)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        for s, handler in self._previous.items():
+            # None: the previous handler was not installed from Python; the default is closest
+            signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        self._previous.clear()
+
+
+class _NoLatch:
+    signum = 0
+
+
+class _UnitError(Exception):
+    """A non-OK status from one unit's FMI call, on its way to a CoSimulationError."""
+
+    def __init__(self, unit: FmuUnit, function: str, status: int):
+        super().__init__(function)
+        self.unit, self.function, self.status = unit, function, status
+        unit.worst_status = max(unit.worst_status, status)
 
 
 class _Group:
@@ -194,7 +259,37 @@ def _ramps(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> 
 
 def _check(unit: FmuUnit, function: str, status: int) -> None:
     if status > 1:  # worse than fmi2Warning
-        raise FMICallException(function, status)
+        raise _UnitError(unit, function, status)
+
+
+def _size(n_bytes: float) -> str:
+    for unit, scale in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20)):
+        if n_bytes >= scale:
+            return f"{n_bytes / scale:.3g} {unit}"
+    return f"{n_bytes:.0f} B"
+
+
+def result_rows(start: float, stop: float, step: float) -> float:
+    """[1] The rows a run records: its initial row and one per communication step (inf if
+    the count overflows)."""
+    n = (stop - start) / step
+    return max(1, math.ceil(n - 1e-9)) + 1 if math.isfinite(n) else math.inf
+
+
+def check_result_size(start: float, stop: float, step: float, n_outputs: int) -> int:
+    """[1] The rows a run records; ValueError with the row count and the memory when they
+    would take more than ``MAX_RESULT_BYTES``."""
+    rows = result_rows(start, stop, step)
+    n_bytes = rows * (n_outputs + 1) * 8.0
+    if n_bytes > MAX_RESULT_BYTES:
+        count = f"{rows} rows" if math.isfinite(rows) else "more rows than a float can count"
+        raise ValueError(
+            f"stop = {stop!r} s with step = {step!r} s from start = {start!r} s is {count} of "
+            f"{n_outputs + 1} columns, {_size(n_bytes)} of memory, more than the "
+            f"{_size(MAX_RESULT_BYTES)} a run may record: "
+            "take a larger step, an earlier stop or fewer outputs"
+        )
+    return int(rows)
 
 
 def _reason(unit: FmuUnit) -> str:
@@ -215,12 +310,14 @@ def simulate(
     algorithm: str = "gauss-seidel",
     progress: Callable[[int, int], None] | None = None,
     scheme: str = "auto",
+    interrupt: SignalLatch | None = None,
 ) -> np.ndarray:
     """Run the units from ``start`` to ``stop`` [s] with communication step ``step`` [s].
 
     ``units`` maps instance names to FMU files, in Gauss-Seidel order. ``outputs`` lists
     "instance.variable" columns to record (default: every connected source). ``progress``
-    is called as progress(k, n) after step k of n.
+    is called as progress(k, n) after step k of n. ``interrupt``: once its ``signum`` is
+    non-zero, the run ends at the next step boundary with :class:`InterruptedRunError`.
     """
     if algorithm not in ALGORITHMS:
         raise ValueError(f"algorithm = {algorithm!r} is not one of {ALGORITHMS}")
@@ -230,33 +327,46 @@ def simulate(
         raise ValueError(f"step = {step!r} s must be positive and finite")
     if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
         raise ValueError(f"stop = {stop!r} s must be finite and after start = {start!r} s")
+    if start + step == start:
+        raise ValueError(f"step = {step!r} s is below the resolution of the time near start = {start!r} s")
     parameters = parameters or {}
     for name in parameters:
         if name not in units:
             raise ValueError(f"parameters given for unknown unit {name!r} (units: {sorted(units)})")
     outputs = list(outputs) if outputs is not None else list(dict.fromkeys(c.source for c in connections))
-    n_steps = max(1, math.ceil((stop - start) / step - 1e-9))
-    dtype = [("time", np.float64)] + [(o, np.float64) for o in outputs]
+    for ref in outputs:
+        if outputs.count(ref) > 1:
+            raise ValueError(f"output {ref} is listed twice")
+    n_steps = check_result_size(start, stop, step, len(outputs)) - 1
+    latch = interrupt if interrupt is not None else _NoLatch
+    dtype = np.dtype([("time", np.float64)] + [(o, np.float64) for o in outputs])
     data = np.zeros((n_steps + 1, len(outputs) + 1))
     done = 0  # rows recorded
 
     def result() -> np.ndarray:
-        out = np.zeros(done, dtype=dtype)
-        for i, (name, _) in enumerate(dtype):
-            out[name] = data[:done, i]
-        return out
+        # the rows as records, without a second copy of a complete run
+        rows = data[:done].view(dtype)[:, 0]
+        return rows if done == len(data) else rows.copy()
 
     opened: dict[str, FmuUnit] = {}
+    t = start
+    phase = "initialization"
+    current: FmuUnit | None = None  # the unit of the fmpy-level call under way (for its errors)
     try:
         for name, path in units.items():
-            opened[name] = FmuUnit(path, name)
+            try:
+                opened[name] = FmuUnit(path, name)
+            except Exception as exc:  # whatever fmpy or the unit raises: name the unit
+                raise CoSimulationError(
+                    f"{name} ({Path(path).name}) could not be instantiated: {exc}", result()
+                ) from None
         groups = _groups(opened, connections)
         into = {name: [g for g in groups if g.target is u] for name, u in opened.items()}
         recorders = _recorders(opened, outputs)
         order = list(opened.values())
-        t = start
         try:
             for u in order:
+                current = u
                 u.slave.setupExperiment(startTime=start, stopTime=stop)
                 u.set(dict(parameters.get(u.instance_name, {})))
                 u.slave.enterInitializationMode()
@@ -264,75 +374,98 @@ def simulate(
                 for g in groups:
                     g.transfer()
             for u in order:
+                current = u
                 u.slave.exitInitializationMode()
-        except FMICallException as exc:
-            bad = next((u for u in order if any(m.status >= 3 for m in u.messages)), order[0])
-            raise CoSimulationError(
-                f"{bad.instance_name} failed in initialization at t = {t!r} s: {_reason(bad)} ({exc})",
-                result(),
-            ) from None
-        for g in groups:  # outputs may change when initialization ends
-            g.transfer()
-        row = data[0]
-        row[0] = t
-        for r in recorders:
-            r.sample(row)
-        done = 1
-        gauss_seidel = algorithm == "gauss-seidel"
-        if scheme == "auto":
-            scheme = _auto_scheme(opened, connections)
-        ramps = _ramps(opened, connections) if scheme != "hold" else []
-        ramps_of = {name: [r for r in ramps if r.unit is u] for name, u in opened.items()}
-
-        def one_pass(t: float, h: float, corrector: bool = False) -> None:
-            if not gauss_seidel:
-                # Jacobi: every output is read before any input is set (with direct
-                # feedthrough, reading after setting would make it Gauss-Seidel).
-                for g in groups:
-                    g.fetch()
-                for g in groups:
-                    g.deliver()
-            for u in order:
-                if gauss_seidel:
-                    for g in into[u.instance_name]:
-                        g.transfer()
-                for ramp in ramps_of[u.instance_name]:
-                    ramp.set_rates(h, corrector)
-                status = u.do_step_raw(u.component, t, h, fmi2True)
-                if status > 1:
-                    raise CoSimulationError(
-                        f"{u.instance_name} returned {STATUS[status]} from doStep at t = {t!r} s: "
-                        f"{_reason(u)}",
-                        result(),
-                    )
-
-        for k in range(n_steps):
-            t = start + k * step
-            h = min(step, stop - t) if k == n_steps - 1 else step
-            if scheme == "predictor-corrector":
-                states = [u.slave.getFMUstate() for u in order]
-                one_pass(t, h)  # predictor, with extrapolated rates
-                for ramp in ramps:  # the inputs the units would see at t + h
-                    for g in into[ramp.unit.instance_name]:
-                        g.transfer()
-                    ramp.read_prediction()
-                for u, state in zip(order, states, strict=True):
-                    u.slave.setFMUstate(state)
-                    u.slave.freeFMUstate(state)
-                one_pass(t, h, corrector=True)
-            else:
-                one_pass(t, h)
-            row = data[done]
-            row[0] = t + h if k == n_steps - 1 else start + (k + 1) * step
+            current = None
+            for g in groups:  # outputs may change when initialization ends
+                g.transfer()
+            row = data[0]
+            row[0] = t
             for r in recorders:
                 r.sample(row)
-            done += 1
-            if progress is not None:
-                progress(k + 1, n_steps)
+            done = 1
+            phase = "step"
+            if latch.signum:
+                raise _interrupted(latch.signum, t, result())
+            gauss_seidel = algorithm == "gauss-seidel"
+            if scheme == "auto":
+                scheme = _auto_scheme(opened, connections)
+            ramps = _ramps(opened, connections) if scheme != "hold" else []
+            ramps_of = {name: [r for r in ramps if r.unit is u] for name, u in opened.items()}
+
+            def one_pass(t: float, h: float, corrector: bool = False) -> None:
+                if not gauss_seidel:
+                    # Jacobi: every output is read before any input is set (with direct
+                    # feedthrough, reading after setting would make it Gauss-Seidel).
+                    for g in groups:
+                        g.fetch()
+                    for g in groups:
+                        g.deliver()
+                for u in order:
+                    if gauss_seidel:
+                        for g in into[u.instance_name]:
+                            g.transfer()
+                    for ramp in ramps_of[u.instance_name]:
+                        ramp.set_rates(h, corrector)
+                    _check(u, "fmi2DoStep", u.do_step_raw(u.component, t, h, fmi2True))
+
+            for k in range(n_steps):
+                t = start + k * step
+                h = min(step, stop - t) if k == n_steps - 1 else step
+                if scheme == "predictor-corrector":
+                    states = []
+                    for u in order:
+                        current = u
+                        states.append(u.slave.getFMUstate())
+                    current = None
+                    one_pass(t, h)  # predictor, with extrapolated rates
+                    for ramp in ramps:  # the inputs the units would see at t + h
+                        for g in into[ramp.unit.instance_name]:
+                            g.transfer()
+                        ramp.read_prediction()
+                    for u, state in zip(order, states, strict=True):
+                        current = u
+                        u.slave.setFMUstate(state)
+                        u.slave.freeFMUstate(state)
+                    current = None
+                    one_pass(t, h, corrector=True)
+                else:
+                    one_pass(t, h)
+                row = data[done]
+                row[0] = t + h if k == n_steps - 1 else start + (k + 1) * step
+                for r in recorders:
+                    r.sample(row)
+                done += 1
+                if progress is not None:
+                    progress(k + 1, n_steps)
+                if latch.signum:
+                    raise _interrupted(latch.signum, row[0], result())
+        except (FMICallException, _UnitError) as exc:
+            if isinstance(exc, FMICallException):  # from fmpy's own wrappers: the unit is `current`
+                exc = _UnitError(current or order[0], exc.function, exc.status)
+            u, status = exc.unit, _status_name(exc.status)
+            what = f"{u.instance_name} ({u.path.name})"
+            if phase == "initialization":
+                message = f"{what} failed in initialization at t = {t!r} s: {exc.function} returned {status}"
+            else:
+                message = f"{what} returned {status} from {exc.function} at t = {t!r} s"
+            raise CoSimulationError(f"{message}: {_reason(u)}", result()) from None
         return result()
     finally:
         for u in opened.values():
             u.close()
+
+
+def _status_name(status: int) -> str:
+    return STATUS[status] if 0 <= status < len(STATUS) else f"status {status}"
+
+
+def _interrupted(signum: int, t: float, rows: np.ndarray) -> InterruptedRunError:
+    try:
+        name = signal.Signals(signum).name
+    except ValueError:
+        name = f"signal {signum}"
+    return InterruptedRunError(f"stopped by {name} at t = {t!r} s", rows, signum)
 
 
 def _groups(opened: Mapping[str, FmuUnit], connections: Sequence[Connection]) -> list[_Group]:

@@ -15,7 +15,7 @@ from pathlib import Path
 from fmpy import read_model_description
 
 from .build import MODEL_IDENTIFIERS_BUILT as MODEL_IDENTIFIERS
-from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, coupling
+from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, check_result_size, coupling
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -25,6 +25,16 @@ else:  # pragma: no cover - Python 3.10
 
 class ScenarioError(ValueError):
     """A scenario that cannot run, with the reason."""
+
+
+# Every key a scenario file may hold, by table: anything else is a typo (``stpo = 3.0`` would
+# otherwise be ignored and the default stop run).
+TOP_KEYS = ("simulation", "units", "connections")
+SIMULATION_KEYS = ("start", "stop", "step", "frame", "algorithm", "scheme", "outputs")
+UNIT_KEYS = ("fmu", "parameters")
+CONNECTION_KEYS = ("from", "to")
+# Where start, stop and step came from, for the messages: keys of a TOML scenario
+TOML_KEYS = {"start": "simulation.start", "stop": "simulation.stop", "step": "simulation.step"}
 
 
 @dataclass
@@ -42,6 +52,8 @@ class Scenario:
     scheme: str = "auto"
     outputs: list[str] = field(default_factory=list)
     source: Path | None = None
+    keys: dict[str, str] = field(default_factory=lambda: dict(TOML_KEYS))  # start/stop/step -> origin
+    resources: object = field(default=None, repr=False, compare=False)  # keeps the units' folder alive
 
     def run_kwargs(self) -> dict:
         """Keyword arguments for :func:`lorentz_fmu.cosim.simulate`."""
@@ -64,17 +76,50 @@ def _number(where: str, value) -> float:
     return float(value)
 
 
+def _string(where: str, value) -> str:
+    if not isinstance(value, str):
+        raise ScenarioError(f"{where} = {value!r} must be a string")
+    return value
+
+
+def _table(where: str, value) -> dict:
+    if not isinstance(value, dict):
+        raise ScenarioError(f"{where} = {value!r} must be a table ([{where}] with keys)")
+    return value
+
+
+def _known(where: str, table: dict, keys: tuple[str, ...]) -> None:
+    for key in table:
+        if key not in keys:
+            raise ScenarioError(f"{where} has no key {key!r} (keys: {', '.join(keys)})")
+
+
+def _read_toml(path: Path) -> dict:
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ScenarioError(
+            f"{path}: not a TOML scenario (byte {exc.start} is not UTF-8 text; "
+            "an SSP package must be named *.ssp)"
+        ) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
+
+
 def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
     """Read a TOML scenario. ``fmu = "LorentzTorque"`` names a unit built into build_dir;
     a value ending in .fmu is a file, relative to the scenario's folder."""
     path = Path(path)
-    try:
-        doc = tomllib.loads(path.read_text())
-    except OSError as exc:
-        raise ScenarioError(f"cannot read scenario {path}: {exc.strerror}") from None
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
-    sim = doc.get("simulation", {})
+    doc = _read_toml(path)
+    _known(f"{path}: the scenario", doc, TOP_KEYS)
+    sim = _table(f"{path}: simulation", doc.get("simulation", {}))
+    _known(f"{path}: [simulation]", sim, SIMULATION_KEYS)
     units_doc = doc.get("units")
     if not isinstance(units_doc, dict) or not units_doc:
         raise ScenarioError(f"{path}: a [units.<name>] table per unit is required")
@@ -84,17 +129,28 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
             raise ScenarioError(
                 f'{path}: [units.{name}] needs fmu = "LorentzTorque", "RigidBodyAttitude" or a .fmu path'
             )
-        fmu = str(spec["fmu"])
+        _known(f"{path}: [units.{name}]", spec, UNIT_KEYS)
+        fmu = _string(f"{path}: units.{name}.fmu", spec["fmu"])
         if not fmu.endswith(".fmu") and fmu not in MODEL_IDENTIFIERS:
             raise ScenarioError(
                 f"{path}: [units.{name}] fmu = {fmu!r} is neither a unit this project builds "
                 f"({', '.join(MODEL_IDENTIFIERS)}) nor a .fmu file"
             )
         units[name] = (path.parent / fmu) if fmu.endswith(".fmu") else Path(build_dir) / f"{fmu}.fmu"
-        parameters[name] = dict(spec.get("parameters", {}))
-    frame = sim.get("frame", "equatorial")
+        parameters[name] = dict(_table(f"{path}: units.{name}.parameters", spec.get("parameters", {})))
+    frame = _string(f"{path}: simulation.frame", sim.get("frame", "equatorial"))
     if "connections" in doc:
-        connections = [Connection(str(c.get("from")), str(c.get("to"))) for c in doc["connections"]]
+        links = doc["connections"]
+        if not isinstance(links, list) or not all(isinstance(c, dict) for c in links):
+            raise ScenarioError(
+                f"{path}: connections = {links!r} must be [[connections]] tables with from and to"
+            )
+        connections = []
+        for i, c in enumerate(links):
+            where = f"{path}: connections[{i}]"
+            _known(where, c, CONNECTION_KEYS)
+            ends = [_string(f"{where}.{key}", c.get(key)) for key in CONNECTION_KEYS]
+            connections.append(Connection(*ends))
     else:
         kinds = {n: Path(p).stem for n, p in units.items()}
         torque = [n for n, k in kinds.items() if k == "LorentzTorque"]
@@ -105,19 +161,24 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
                 "and one RigidBodyAttitude unit"
             )
         if frame not in FRAMES:
-            raise ScenarioError(f"simulation.frame = {frame!r} must be one of {sorted(FRAMES)}")
+            raise ScenarioError(f"{path}: simulation.frame = {frame!r} must be one of {sorted(FRAMES)}")
         connections = coupling(frame, torque[0], attitude[0])
+    outputs = sim.get("outputs", [])
+    if not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs):
+        raise ScenarioError(
+            f'{path}: simulation.outputs = {outputs!r} must be a list of "unit.variable" strings'
+        )
     return Scenario(
         units=units,
         parameters=parameters,
         connections=connections,
-        start=_number("simulation.start", sim.get("start", 0.0)),
-        stop=_number("simulation.stop", sim.get("stop", 10.0)),
-        step=_number("simulation.step", sim.get("step", 0.1)),
+        start=_number(f"{path}: simulation.start", sim.get("start", 0.0)),
+        stop=_number(f"{path}: simulation.stop", sim.get("stop", 10.0)),
+        step=_number(f"{path}: simulation.step", sim.get("step", 0.1)),
         frame=frame,
-        algorithm=sim.get("algorithm", "gauss-seidel"),
-        scheme=sim.get("scheme", "auto"),
-        outputs=list(sim.get("outputs", [])),
+        algorithm=_string(f"{path}: simulation.algorithm", sim.get("algorithm", "gauss-seidel")),
+        scheme=_string(f"{path}: simulation.scheme", sim.get("scheme", "auto")),
+        outputs=list(outputs),
         source=path,
     )
 
@@ -140,9 +201,9 @@ def apply_overrides(
 ) -> Scenario:
     """The command line's --stop, --step and --set, on top of the file."""
     if stop is not None:
-        sc.stop = stop
+        sc.stop, sc.keys["stop"] = stop, "--stop"
     if step is not None:
-        sc.step = step
+        sc.step, sc.keys["step"] = step, "--step"
     for text in sets or []:
         unit, name, value = parse_set(text)
         if unit not in sc.units:
@@ -154,10 +215,27 @@ def apply_overrides(
 def validate(sc: Scenario) -> None:
     """Check the scenario against the units' modelDescriptions (the FMUs must exist)."""
     where = f"{sc.source}: " if sc.source else ""
+    keys = {**TOML_KEYS, **sc.keys}
+    if not math.isfinite(sc.start):
+        raise ScenarioError(f"{where}{keys['start']}: start = {sc.start!r} s must be finite")
     if not (math.isfinite(sc.step) and sc.step > 0):
-        raise ScenarioError(f"{where}step = {sc.step!r} s must be positive")
+        raise ScenarioError(f"{where}{keys['step']}: step = {sc.step!r} s must be positive and finite")
     if not (math.isfinite(sc.stop) and sc.stop > sc.start):
-        raise ScenarioError(f"{where}stop = {sc.stop!r} s must be after start = {sc.start!r} s")
+        raise ScenarioError(
+            f"{where}{keys['stop']}: stop = {sc.stop!r} s must be after start = {sc.start!r} s and finite"
+        )
+    if sc.start + sc.step == sc.start:
+        raise ScenarioError(
+            f"{where}{keys['step']}: step = {sc.step!r} s is below the resolution of the time "
+            f"near start = {sc.start!r} s"
+        )
+    try:
+        check_result_size(sc.start, sc.stop, sc.step, len(sc.outputs))
+    except ValueError as exc:
+        raise ScenarioError(f"{where}{keys['stop']} and {keys['step']}: {exc}") from None
+    for ref in sc.outputs:
+        if sc.outputs.count(ref) > 1:
+            raise ScenarioError(f"{where}output {ref!r} is listed twice")
     if sc.scheme not in (*SCHEMES, "auto"):
         raise ScenarioError(f"{where}simulation.scheme = {sc.scheme!r} must be one of {[*SCHEMES, 'auto']}")
     if sc.algorithm not in ALGORITHMS:
@@ -189,6 +267,8 @@ def validate(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be an integer")
             if v.type == "Real" and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be a number")
+            if v.type == "Real" and not math.isfinite(value):
+                raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be finite")
     for c in sc.connections:
         lookup(c.source, "connection source")
         lookup(c.target, "connection target")

@@ -20,6 +20,7 @@ from pathlib import Path
 from .cosim import Connection, coupling
 from .fmi import lorentz_torque, rigid_body_attitude
 from .fmi.variables import UNITS, Var
+from .scenario import Scenario, ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
 SSC = "http://ssp-standard.org/SSP1/SystemStructureCommon"
@@ -155,68 +156,153 @@ def write_ssp(
     return out
 
 
-def read_parameter_set(data: bytes | str) -> dict[str, float | int]:
-    """name -> value of an ssv:ParameterSet (Real and Integer parameters)."""
-    root = ET.fromstring(data)
+def _xml(data: bytes | str, origin: str, root_tag: str) -> ET.Element:
+    """The root element of an SSP document, checked to be ``root_tag`` (with its namespace)."""
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ScenarioError(f"{origin}: not well-formed XML: {exc}") from None
+    if root.tag != root_tag:
+        ns, _, tag = root_tag[1:].partition("}")
+        raise ScenarioError(f"{origin}: the root element is {root.tag!r}, not {tag} in the namespace {ns}")
+    return root
+
+
+def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict[str, float | int]:
+    """name -> value of an ssv:ParameterSet (Real and Integer parameters); ``origin`` names
+    the document in messages. Anything else (no SSV namespace, another type, a value that is
+    not a number) is a :class:`ScenarioError`."""
+    root = _xml(data, origin, _q(SSV, "ParameterSet"))
     values: dict[str, float | int] = {}
     for p in root.iter(_q(SSV, "Parameter")):
-        real, integer = p.find(_q(SSV, "Real")), p.find(_q(SSV, "Integer"))
-        if real is not None:
-            values[p.get("name")] = float(real.get("value"))
-        elif integer is not None:
-            values[p.get("name")] = int(integer.get("value"))
+        name = p.get("name")
+        if not name:
+            raise ScenarioError(f"{origin}: a Parameter without a name")
+        if name in values:
+            raise ScenarioError(f"{origin}: parameter {name!r} is given twice")
+        kinds = [child for child in p if child.tag.startswith(f"{{{SSV}}}")]
+        if len(kinds) != 1 or kinds[0].tag not in (_q(SSV, "Real"), _q(SSV, "Integer")):
+            found = ", ".join(c.tag.rpartition("}")[2] for c in kinds) or "nothing"
+            raise ScenarioError(
+                f"{origin}: parameter {name!r} holds {found}; the units take one Real or Integer value"
+            )
+        kind = kinds[0].tag.rpartition("}")[2]
+        text = kinds[0].get("value")
+        if text is None:
+            raise ScenarioError(f"{origin}: parameter {name!r}: the {kind} element has no value attribute")
+        try:
+            values[name] = float(text) if kind == "Real" else int(text)
+        except ValueError:
+            raise ScenarioError(f"{origin}: parameter {name!r} = {text!r} is not an {kind} value") from None
     return values
+
+
+def _member(z: zipfile.ZipFile, path: Path, name: str | None, what: str) -> bytes:
+    if not name:
+        raise ScenarioError(f"{path}: {what} names no file")
+    try:
+        return z.read(name)
+    except KeyError:
+        raise ScenarioError(f"{path}: {what} {name!r} is not in the package") from None
+    except (OSError, zipfile.BadZipFile, EOFError) as exc:  # a damaged member
+        raise ScenarioError(f"{path}: cannot read {name!r}: {exc}") from None
+
+
+def _seconds(path: Path, el: ET.Element | None, key: str, what: str, default: float) -> float:
+    text = el.get(key) if el is not None else None
+    if text is None:
+        return default
+    try:
+        return float(text)
+    except ValueError:
+        raise ScenarioError(f"{path}: SystemStructure.ssd {what} {key} = {text!r} is not a number") from None
 
 
 def load_ssp(
     path: str | Path, overrides: Mapping[str, str | Path] | None = None, workdir: str | Path | None = None
-):
-    """A :class:`lorentz_fmu.scenario.Scenario` from an SSP package (FMUs extracted to workdir).
+) -> Scenario:
+    """A :class:`lorentz_fmu.scenario.Scenario` from an SSP package (FMUs extracted to workdir;
+    without one, to a temporary folder that lives as long as the scenario).
 
     ``overrides`` maps component names to .ssv files whose parameters replace the bound ones.
     """
-    from .scenario import Scenario, ScenarioError
+    keep = None
+    if workdir is None:  # removed when the scenario goes (weakref.finalize), or at exit
+        keep = tempfile.TemporaryDirectory(prefix="lorentz_fmu_ssp_")
+    try:
+        sc = _read_ssp(Path(path), overrides or {}, Path(workdir if keep is None else keep.name))
+    except BaseException:
+        if keep is not None:
+            keep.cleanup()
+        raise
+    sc.resources = keep
+    return sc
 
-    path = Path(path)
-    workdir = Path(workdir or tempfile.mkdtemp(prefix="lorentz_fmu_ssp_"))
+
+def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) -> Scenario:
     try:
         z = zipfile.ZipFile(path)
     except (OSError, zipfile.BadZipFile) as exc:
         raise ScenarioError(f"cannot read SSP package {path}: {exc}") from None
     with z:
-        ssd = ET.fromstring(z.read("SystemStructure.ssd"))
+        ssd = _xml(
+            _member(z, path, "SystemStructure.ssd", "the system structure"),
+            f"{path}: SystemStructure.ssd",
+            _q(SSD, "SystemStructureDescription"),
+        )
         system = ssd.find(_q(SSD, "System"))
+        elements = system.find(_q(SSD, "Elements")) if system is not None else None
+        if elements is None:
+            raise ScenarioError(f"{path}: SystemStructure.ssd has no System with Elements")
         units, parameters = {}, {}
-        for comp in system.find(_q(SSD, "Elements")).findall(_q(SSD, "Component")):
+        for comp in elements.findall(_q(SSD, "Component")):
             name, source = comp.get("name"), comp.get("source")
-            units[name] = Path(z.extract(source, workdir))
+            if not name or name in units:
+                raise ScenarioError(f"{path}: a Component without a name, or a name used twice ({name!r})")
+            _member(z, path, source, f"component {name!r} source")
+            try:
+                units[name] = Path(z.extract(source, workdir))
+            except (OSError, zipfile.BadZipFile, EOFError) as exc:
+                raise ScenarioError(f"{path}: cannot extract {source!r}: {exc}") from None
             parameters[name] = {}
             for b in comp.iter(_q(SSD, "ParameterBinding")):
                 if b.get("source"):
-                    parameters[name].update(read_parameter_set(z.read(b.get("source"))))
-        connections = [
-            Connection(
-                f"{c.get('startElement')}.{c.get('startConnector')}",
-                f"{c.get('endElement')}.{c.get('endConnector')}",
-            )
-            for c in system.find(_q(SSD, "Connections")).findall(_q(SSD, "Connection"))
-        ]
+                    data = _member(z, path, b.get("source"), f"the parameter binding of {name!r}")
+                    parameters[name].update(read_parameter_set(data, f"{path}: {b.get('source')}"))
+        if not units:
+            raise ScenarioError(f"{path}: SystemStructure.ssd has no Component")
+        connections = []
+        links = system.find(_q(SSD, "Connections"))
+        for c in links.findall(_q(SSD, "Connection")) if links is not None else []:
+            ends = [c.get(k) for k in ("startElement", "startConnector", "endElement", "endConnector")]
+            if not all(ends):
+                raise ScenarioError(f"{path}: SystemStructure.ssd has a Connection without {ends}")
+            connections.append(Connection(f"{ends[0]}.{ends[1]}", f"{ends[2]}.{ends[3]}"))
         exp = ssd.find(_q(SSD, "DefaultExperiment"))
         step_el = ssd.find(f".//{_q(OSP, 'FixedStepAlgorithm')}")
-    for name, ssv in (overrides or {}).items():
+    for name, ssv in overrides.items():
         if name not in units:
             raise ScenarioError(
                 f"--ssv {name}={ssv}: no component {name!r} in {path} (components: {', '.join(units)})"
             )
-        parameters[name].update(read_parameter_set(Path(ssv).read_bytes()))
+        try:
+            data = Path(ssv).read_bytes()
+        except OSError as exc:
+            raise ScenarioError(f"--ssv {name}={ssv}: cannot read {ssv}: {exc.strerror}") from None
+        parameters[name].update(read_parameter_set(data, str(ssv)))
     frame = "equatorial" if any(c.source.endswith(".MX") for c in connections) else "body"
     return Scenario(
         units=units,
         parameters=parameters,
         connections=connections,
-        start=float(exp.get("startTime", 0.0)) if exp is not None else 0.0,
-        stop=float(exp.get("stopTime", DEFAULT_STOP)) if exp is not None else DEFAULT_STOP,
-        step=float(step_el.get("baseStepSize")) if step_el is not None else DEFAULT_STEP,
+        start=_seconds(path, exp, "startTime", "DefaultExperiment", 0.0),
+        stop=_seconds(path, exp, "stopTime", "DefaultExperiment", DEFAULT_STOP),
+        step=_seconds(path, step_el, "baseStepSize", "FixedStepAlgorithm", DEFAULT_STEP),
         frame=frame,
         source=path,
+        keys={
+            "start": "DefaultExperiment startTime",
+            "stop": "DefaultExperiment stopTime",
+            "step": "FixedStepAlgorithm baseStepSize",
+        },
     )

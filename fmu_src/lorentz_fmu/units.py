@@ -56,6 +56,16 @@ class FmuUnit:
         self.model_description = read_model_description(str(self.path))
         self._owns_dir = unzip_dir is None
         self.unzip_dir = unzip_dir_for(self.path, unzip_dir)  # pythonfmu-safe path, or a clear error
+        self.worst_status = OK  # the worst fmi2Status the unit is known to have answered
+        self._instantiated = False
+        self._terminated = False
+        try:
+            self._load()
+        except BaseException:
+            self.close()  # the unzipped copy goes with the failed instance
+            raise
+
+    def _load(self) -> None:
         self.variables = {v.name: v for v in self.model_description.modelVariables}
         self.messages: list[LogRecord] = []
         self._callbacks = fmi2CallbackFunctions()
@@ -70,9 +80,8 @@ class FmuUnit:
             guid=self.model_description.guid,
             unzipDirectory=self.unzip_dir,
             modelIdentifier=self.model_description.coSimulation.modelIdentifier,
-            instanceName=instance_name,
+            instanceName=self.instance_name,
         )
-        self._instantiated = False
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self._instantiated = True
         # The raw FMI functions (ctypes, argument types set by fmpy), for masters' hot loops:
@@ -81,7 +90,6 @@ class FmuUnit:
         self.get_real = self.slave.dll.fmi2GetReal
         self.set_real = self.slave.dll.fmi2SetReal
         self.do_step_raw = self.slave.dll.fmi2DoStep
-        self._terminated = False
 
     def _log(self, component, instance_name, status, category, message) -> None:
         self.messages.append(
@@ -158,6 +166,7 @@ class FmuUnit:
         try:
             self.slave.doStep(t, h, noSetFMUStatePriorToCurrentPoint=fmi2True)
         except FMICallException as exc:
+            self.worst_status = max(self.worst_status, exc.status)
             return exc.status
         return OK
 
@@ -166,10 +175,13 @@ class FmuUnit:
         return [m for m in self.messages if m.status >= WARNING]
 
     def close(self) -> None:
-        """Terminate (if still possible) and free the instance, then remove the unzipped copy."""
+        """Terminate (if still possible) and free the instance, then remove the unzipped copy.
+
+        After fmi2Error or fmi2Fatal the FMI 2.0 state machine allows no fmi2Terminate: the
+        instance is only freed."""
         if self._instantiated:
             try:
-                if not self._terminated:
+                if not self._terminated and self.worst_status < ERROR:
                     self.slave.terminate()
             except (FMICallException, OSError):
                 pass
@@ -177,6 +189,9 @@ class FmuUnit:
                 self._terminated = True
             self.slave.freeInstance()
             self._instantiated = False
+        elif getattr(self, "slave", None) is not None:  # loaded, but fmi2Instantiate failed
+            self.slave.freeLibrary()
+            self.slave = None
         if self._owns_dir:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
             self._owns_dir = False

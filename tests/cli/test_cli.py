@@ -115,7 +115,8 @@ def test_a_rejected_parameter_fails_the_run_with_the_units_message(fmu_dir, tmp_
         "simulate", SCENARIO, "--set", "torque.e=1.5", "--out", tmp_path / "r.csv", "--build-dir", fmu_dir
     )
     assert proc.returncode == 1
-    assert "torque failed in initialization" in proc.stderr and "e = 1.5 is out of range" in proc.stderr
+    assert "torque (LorentzTorque.fmu) failed in initialization" in proc.stderr
+    assert "e = 1.5 is out of range" in proc.stderr
     assert (tmp_path / "r.csv").exists()  # the rows so far (none) are saved
 
 

@@ -80,7 +80,7 @@ def test_a_discarding_unit_stops_the_run_with_its_reason_and_the_rows_so_far(uni
             outputs=STATE_COLS,
         )
     msg = str(exc.value)
-    assert msg.startswith("attitude returned Discard from doStep at t = ")
+    assert msg.startswith("attitude (RigidBodyAttitude.fmu) returned Discard from fmi2DoStep at t = ")
     assert "50 internal steps without reaching" in msg
     rows = exc.value.result
     t_fail = float(msg.split("t = ")[1].split(" s")[0])
@@ -91,7 +91,8 @@ def test_a_discarding_unit_stops_the_run_with_its_reason_and_the_rows_so_far(uni
 def test_a_bad_parameter_stops_the_run_before_any_step(units):
     with pytest.raises(CoSimulationError) as exc:
         simulate(units, coupling(), stop=1.0, step=0.1, parameters={"torque": {"e": 1.5}})
-    assert "torque failed in initialization" in str(exc.value) and "e = 1.5" in str(exc.value)
+    msg = str(exc.value)
+    assert "torque (LorentzTorque.fmu) failed in initialization" in msg and "e = 1.5" in msg
     assert len(exc.value.result) == 0
 
 

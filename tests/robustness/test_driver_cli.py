@@ -253,15 +253,19 @@ def scenario_file(tmp_path, text: str, name: str = "s.toml") -> Path:
 
 
 REF = SCENARIO.read_text()
+# Whole parts of the reference scenario, to replace by something of the wrong shape
+SIM_TABLE = REF[REF.index("[simulation]") : REF.index("# Gauss-Seidel order")]
+TORQUE_PARAMS = REF[REF.index("[units.torque.parameters]") :]
+OUTPUTS = REF[REF.index("outputs = [") : REF.index("]", REF.index("outputs = [")) + 1]
 
 
 @pytest.mark.parametrize(
     ("edit", "words"),
     [
         (("step = 0.1 ", "stpo = 3.0\nstep = 0.1 "), ["simulation", "stpo"]),
-        (("[simulation]", "simulation = 5\n[simulatio]"), ["simulation", "5", "table"]),
-        (("[units.torque.parameters]", "parameters = [1, 2]\n[units.torque.parameterz]"), ["parameters"]),
-        (("outputs = [", 'outputs = "attitude.wz"\nout = ['), ["outputs", "list"]),
+        ((SIM_TABLE, "simulation = 5\n"), ["simulation", "5", "table"]),
+        ((TORQUE_PARAMS, "parameters = [1, 2]\n"), ["units.torque.parameters", "[1, 2]", "table"]),
+        ((OUTPUTS, 'outputs = "attitude.wz"'), ["simulation.outputs", "attitude.wz", "list"]),
         (("[units.torque]", "[conections]\nx = 1\n[units.torque]"), ["conections"]),
         (('fmu = "LorentzTorque"', 'fmu = "LorentzTorque"\nfmuu = 1'), ["units.torque", "fmuu"]),
         (('fmu = "LorentzTorque"', "fmu = 7"), ["units.torque.fmu", "7"]),
@@ -482,7 +486,7 @@ def interrupt_trials(fmu_dir, tmp_path, n: int, seed: int) -> None:
         what = f"trial {trial}, {sig.name}: {stderr}"
         assert proc.returncode == 128 + sig, what
         assert "Traceback" not in stderr and "FMICallException" not in stderr, what
-        lines = [ln for ln in stderr.splitlines() if ln.strip()]
+        lines = [ln for ln in stderr.splitlines() if ln.strip() and " steps, " not in ln]  # not progress
         assert len(lines) == 1 and sig.name in lines[0] and str(out) in lines[0], what
         check_csv(out)
         assert list(tmpdir.iterdir()) == [], what
