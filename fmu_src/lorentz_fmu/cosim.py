@@ -407,7 +407,9 @@ def simulate(
                             g.transfer()
                     for ramp in ramps_of[u.instance_name]:
                         ramp.set_rates(h, corrector)
-                    _check(u, "fmi2DoStep", u.do_step_raw(u.component, t, h, fmi2True))
+                    status = u.do_step_raw(u.component, t, h, fmi2True)
+                    if status > 1:  # worse than fmi2Warning
+                        raise _UnitError(u, "fmi2DoStep", status)
 
             for k in range(n_steps):
                 t = start + k * step
@@ -439,7 +441,7 @@ def simulate(
                 if progress is not None:
                     progress(k + 1, n_steps)
                 if latch.signum:
-                    raise _interrupted(latch.signum, row[0], result())
+                    raise _interrupted(latch.signum, float(row[0]), result())
         except (FMICallException, _UnitError) as exc:
             if isinstance(exc, FMICallException):  # from fmpy's own wrappers: the unit is `current`
                 exc = _UnitError(current or order[0], exc.function, exc.status)

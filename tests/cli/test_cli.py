@@ -71,15 +71,12 @@ def write(tmp_path, text):
         (["--step", "-1"], "", "step = -1.0 s must be positive"),
         (["--stop", "0"], "", "stop = 0.0 s must be after start = 0.0 s"),
         ([], "\n[units.torque.parameters.extra]\n", "unit 'torque' has no variable 'extra'"),
-        (["--stop", "1"], "\n[connections_bad]\n", None),
+        (["--stop", "1"], "\n[connections_bad]\n", "the scenario has no key 'connections_bad'"),
     ],
 )
 def test_bad_scenario_input_gets_one_message_and_exit_code_2(fmu_dir, tmp_path, args, extra, message):
     scenario = write(tmp_path, extra) if extra else SCENARIO
     proc = cli("simulate", scenario, *args, "--out", tmp_path / "r.csv", "--build-dir", fmu_dir)
-    if message is None:  # an unknown table is ignored, like any TOML reader's extra keys
-        assert proc.returncode == 0, proc.stderr
-        return
     assert proc.returncode == 2, proc.stderr
     errors = [ln for ln in proc.stderr.splitlines() if ln.startswith("lorentz-fmu simulate: error:")]
     assert len(errors) == 1 and message in errors[0], proc.stderr

@@ -488,7 +488,9 @@ def interrupt_trials(fmu_dir, tmp_path, n: int, seed: int) -> None:
         assert "Traceback" not in stderr and "FMICallException" not in stderr, what
         lines = [ln for ln in stderr.splitlines() if ln.strip() and " steps, " not in ln]  # not progress
         assert len(lines) == 1 and sig.name in lines[0] and str(out) in lines[0], what
-        check_csv(out)
+        t = check_csv(out)
+        if len(t) and " at t = " in lines[0]:  # stopped at a step boundary: the last row's time
+            assert fail_time(lines[0]) == pytest.approx(t[-1], abs=1e-9), what
         assert list(tmpdir.iterdir()) == [], what
 
 
