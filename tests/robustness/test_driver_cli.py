@@ -501,3 +501,14 @@ def test_sigint_and_sigterm_end_the_run_cleanly(fmu_dir, tmp_path):
 @pytest.mark.slow
 def test_sigint_and_sigterm_end_the_run_cleanly_many_times(fmu_dir, tmp_path):
     interrupt_trials(fmu_dir, tmp_path, n=100, seed=2)
+
+
+def test_libcosim_refuses_a_run_it_could_not_record(fmu_dir):
+    pytest.importorskip("libcosimpy")
+    from lorentz_fmu.engines.libcosim import simulate_libcosim
+
+    ssp = fmu_dir / "ChargedSpacecraft.ssp"
+    with pytest.raises(ValueError, match=str(math.ceil(6000.0 / 1e-9) + 1)):
+        simulate_libcosim(ssp, stop=6000.0, step=1e-9, outputs=["attitude.wz"])
+    with pytest.raises(ValueError, match="step = nan s"):
+        simulate_libcosim(ssp, stop=1.0, step=float("nan"), outputs=["attitude.wz"])
