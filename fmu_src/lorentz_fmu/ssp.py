@@ -197,6 +197,24 @@ def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict
     return values
 
 
+def _checked(values: dict[str, float | int], fmu: Path, origin: str) -> dict[str, float | int]:
+    """The values of a parameter set, each checked to be a parameter of that type in the FMU."""
+    from fmpy import read_model_description
+
+    try:
+        variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    except Exception as exc:  # fmpy raises several kinds for a damaged FMU
+        raise ScenarioError(f"{origin}: cannot read the modelDescription of {fmu.name}: {exc}") from None
+    for name, value in values.items():
+        v = variables.get(name)
+        if v is None or v.causality != "parameter":
+            raise ScenarioError(f"{origin}: {fmu.name} has no parameter {name!r}")
+        kind = "Integer" if isinstance(value, int) else "Real"
+        if v.type != kind:
+            raise ScenarioError(f"{origin}: parameter {name!r} is {v.type} in {fmu.name}, given as {kind}")
+    return values
+
+
 def _member(z: zipfile.ZipFile, path: Path, name: str | None, what: str) -> bytes:
     if not name:
         raise ScenarioError(f"{path}: {what} names no file")
@@ -268,7 +286,8 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
             for b in comp.iter(_q(SSD, "ParameterBinding")):
                 if b.get("source"):
                     data = _member(z, path, b.get("source"), f"the parameter binding of {name!r}")
-                    parameters[name].update(read_parameter_set(data, f"{path}: {b.get('source')}"))
+                    origin = f"{path}: {b.get('source')}"
+                    parameters[name].update(_checked(read_parameter_set(data, origin), units[name], origin))
         if not units:
             raise ScenarioError(f"{path}: SystemStructure.ssd has no Component")
         connections = []
@@ -289,7 +308,7 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
             data = Path(ssv).read_bytes()
         except OSError as exc:
             raise ScenarioError(f"--ssv {name}={ssv}: cannot read {ssv}: {exc.strerror}") from None
-        parameters[name].update(read_parameter_set(data, str(ssv)))
+        parameters[name].update(_checked(read_parameter_set(data, str(ssv)), units[name], str(ssv)))
     frame = "equatorial" if any(c.source.endswith(".MX") for c in connections) else "body"
     return Scenario(
         units=units,

@@ -372,6 +372,8 @@ def test_a_broken_ssp_package_is_one_message(fmu_dir, tmp_path, capsys, no_run, 
         (ssv('<ssv:Parameter name="Q"><ssv:Real value="abc"/></ssv:Parameter>'), ["Q", "abc"]),
         (ssv('<ssv:Parameter name="Q"><ssv:Integer value="1.5"/></ssv:Parameter>'), ["Q", "1.5"]),
         (ssv('<ssv:Parameter name="Q"><ssv:Real/></ssv:Parameter>'), ["Q", "value"]),
+        (ssv('<ssv:Parameter name="Qq"><ssv:Real value="1"/></ssv:Parameter>'), ["no parameter 'Qq'"]),
+        (ssv('<ssv:Parameter name="Q"><ssv:Integer value="1"/></ssv:Parameter>'), ["'Q' is Real"]),
     ],
 )
 def test_a_broken_ssv_override_is_one_message(fmu_dir, tmp_path, capsys, no_run, content, words):
