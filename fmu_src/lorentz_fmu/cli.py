@@ -283,11 +283,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         # Before and after the run (no unit loaded), a signal ends the command at once, with
         # its temporary folders removed; during the run simulate() defers it to a step boundary.
         for s in (signal.SIGINT, signal.SIGTERM):
-            previous[s] = signal.signal(s, _raise_stopped)
+            if signal.getsignal(s) is not signal.SIG_IGN:  # e.g. SIGINT in a background job
+                previous[s] = signal.signal(s, _raise_stopped)
     try:
         return args.func(args)
     except _Stopped as exc:
-        print(f"lorentz-fmu {args.command}: stopped by {_signal_name(exc.signum)}", file=sys.stderr)
+        print(
+            f"lorentz-fmu {args.command}: stopped by {_signal_name(exc.signum)} "
+            "before the run; nothing written",
+            file=sys.stderr,
+        )
         return 128 + exc.signum
     except (ValueError, OSError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc

@@ -135,7 +135,8 @@ class SignalLatch:
     def __enter__(self) -> SignalLatch:
         if threading.current_thread() is threading.main_thread():
             for s in self.signals:
-                self._previous[s] = signal.signal(s, self._record)
+                if signal.getsignal(s) is not signal.SIG_IGN:  # ignored by whoever started us: stays so
+                    self._previous[s] = signal.signal(s, self._record)
         return self
 
     def __exit__(self, *exc) -> None:

@@ -514,3 +514,26 @@ def test_libcosim_refuses_a_run_it_could_not_record(fmu_dir):
         simulate_libcosim(ssp, stop=6000.0, step=1e-9, outputs=["attitude.wz"])
     with pytest.raises(ValueError, match="step = nan s"):
         simulate_libcosim(ssp, stop=1.0, step=float("nan"), outputs=["attitude.wz"])
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_a_signal_before_the_run_removes_the_packages_folder(fmu_dir, tmp_path, sig):
+    # The checks before the run made slow (3 s), the signal comes while the .ssp's FMUs
+    # sit unpacked in TMPDIR.
+    slow = (
+        "import time, lorentz_fmu.scenario as s; v = s.validate; "
+        "s.validate = lambda sc: (time.sleep(3), v(sc))"
+    )
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
+    out = tmp_path / "r.csv"
+    proc = cli_process(["simulate", fmu_dir / "ChargedSpacecraft.ssp", "--out", out], tmpdir, slow)
+    deadline = time.monotonic() + 30
+    while not any(tmpdir.iterdir()) and time.monotonic() < deadline:
+        time.sleep(0.005)
+    time.sleep(0.3)
+    proc.send_signal(sig)
+    _stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + sig, stderr
+    assert "Traceback" not in stderr and sig.name in stderr and len(stderr.strip().splitlines()) == 1, stderr
+    assert not out.exists() and list(tmpdir.iterdir()) == []
