@@ -537,3 +537,20 @@ def test_a_signal_before_the_run_removes_the_packages_folder(fmu_dir, tmp_path, 
     assert proc.returncode == 128 + sig, stderr
     assert "Traceback" not in stderr and sig.name in stderr and len(stderr.strip().splitlines()) == 1, stderr
     assert not out.exists() and list(tmpdir.iterdir()) == []
+
+
+def test_an_overflowing_torque_fails_the_run_with_the_units_reason(fmu_dir, tmp_path):
+    # Q = 1e300 C makes the torque infinite: the unit refuses to report it (not a silent zero)
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
+    out = tmp_path / "r.csv"
+    args = ["simulate", SCENARIO, "--stop", 60, "--set", "torque.Q=1e300"]
+    args += ["--build-dir", fmu_dir, "--out", out]
+    proc = cli_process(args, tmpdir)
+    _stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 1, stderr
+    lines = stderr.strip().splitlines()
+    assert len(lines) == 1 and "Traceback" not in stderr, stderr
+    assert lines[0].startswith("lorentz-fmu simulate: torque (LorentzTorque.fmu) ")
+    assert "non-finite" in lines[0]
+    assert out.read_text().splitlines()[0].startswith('"time",') and list(tmpdir.iterdir()) == []
