@@ -9,6 +9,8 @@ Not bundled into the FMUs' runtime path: it needs fmpy.
 from __future__ import annotations
 
 import shutil
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -101,6 +103,15 @@ class FmuUnit:
             )
         )
 
+    @contextmanager
+    def _noting(self) -> Iterator[None]:
+        """Keep the status of a failing fmpy call in worst_status (close() acts on it)."""
+        try:
+            yield
+        except FMICallException as exc:
+            self.worst_status = max(self.worst_status, exc.status)
+            raise
+
     # --- variables --------------------------------------------------------------------
     def variable(self, name: str):
         """The fmpy ScalarVariable ``name`` (KeyError naming the unit if there is none)."""
@@ -121,6 +132,10 @@ class FmuUnit:
             vrs, vals = groups.setdefault(var.type, ([], []))
             vrs.append(var.valueReference)
             vals.append(value)
+        with self._noting():
+            self._set_groups(groups)
+
+    def _set_groups(self, groups: dict[str, tuple[list[int], list]]) -> None:
         for vtype, (vrs, vals) in groups.items():
             if vtype == "Real":
                 self.slave.setReal(vrs, [float(v) for v in vals])
@@ -134,14 +149,15 @@ class FmuUnit:
     def get(self, names: list[str]) -> list[float]:
         """Real (or Integer) values of ``names``, in order."""
         vrs = [self.vr(n) for n in names]
-        if all(self.variables[n].type == "Real" for n in names):
-            return list(self.slave.getReal(vrs))
-        return [
-            self.slave.getReal([vr])[0]
-            if self.variables[n].type == "Real"
-            else self.slave.getInteger([vr])[0]
-            for n, vr in zip(names, vrs, strict=True)
-        ]
+        with self._noting():
+            if all(self.variables[n].type == "Real" for n in names):
+                return list(self.slave.getReal(vrs))
+            return [
+                self.slave.getReal([vr])[0]
+                if self.variables[n].type == "Real"
+                else self.slave.getInteger([vr])[0]
+                for n, vr in zip(names, vrs, strict=True)
+            ]
 
     # --- life cycle -------------------------------------------------------------------
     def initialize(
@@ -155,11 +171,12 @@ class FmuUnit:
         Raises :class:`fmpy.fmi1.FMICallException` if the unit rejects them; its logged
         reasons are in :attr:`messages`.
         """
-        self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
-        if values:
-            self.set(values)
-        self.slave.enterInitializationMode()
-        self.slave.exitInitializationMode()
+        with self._noting():
+            self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
+            if values:
+                self.set(values)
+            self.slave.enterInitializationMode()
+            self.slave.exitInitializationMode()
 
     def do_step(self, t: float, h: float) -> int:
         """fmi2DoStep(t, h); returns the fmi2Status (Discard and Error do not raise)."""

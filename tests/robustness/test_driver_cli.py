@@ -554,3 +554,16 @@ def test_an_overflowing_torque_fails_the_run_with_the_units_reason(fmu_dir, tmp_
     assert lines[0].startswith("lorentz-fmu simulate: torque (LorentzTorque.fmu) ")
     assert "non-finite" in lines[0]
     assert out.read_text().splitlines()[0].startswith('"time",') and list(tmpdir.iterdir()) == []
+
+
+def test_fmu_unit_does_not_terminate_an_instance_that_answered_fatal(monkeypatch, torque_fmu):
+    from fmpy.fmi2 import FMU2Slave
+
+    terminated, real = [], FMU2Slave.terminate
+    monkeypatch.setattr(FMU2Slave, "terminate", lambda self: (terminated.append(1), real(self))[1])
+    with FmuUnit(torque_fmu, "torque") as u, pytest.raises(FMICallException):
+        u.initialize(0.0, values={"e": 1.5})  # out of range: fmi2ExitInitializationMode is Fatal
+    assert u.worst_status == FATAL and terminated == []
+    with FmuUnit(torque_fmu, "torque") as u:
+        u.initialize(0.0)
+    assert terminated == [1]  # a healthy instance is terminated
