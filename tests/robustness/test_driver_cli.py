@@ -471,6 +471,7 @@ def test_the_cli_saves_the_rows_when_a_unit_fails_mid_run(fmu_dir, tmp_path):
 def interrupt_trials(fmu_dir, tmp_path, n: int, seed: int) -> None:
     rng = random.Random(seed)
     ssp = fmu_dir / "ChargedSpacecraft.ssp"
+    mid_run = 0  # trials stopped with rows recorded
     for trial in range(n):
         sig = (signal.SIGINT, signal.SIGTERM)[trial % 2]
         scenario = ssp if trial % 4 >= 2 else SCENARIO
@@ -489,11 +490,17 @@ def interrupt_trials(fmu_dir, tmp_path, n: int, seed: int) -> None:
         assert proc.returncode == 128 + sig, what
         assert "Traceback" not in stderr and "FMICallException" not in stderr, what
         lines = [ln for ln in stderr.splitlines() if ln.strip() and " steps, " not in ln]  # not progress
-        assert len(lines) == 1 and sig.name in lines[0] and str(out) in lines[0], what
-        t = check_csv(out)
-        if len(t) and " at t = " in lines[0]:  # stopped at a step boundary: the last row's time
-            assert fail_time(lines[0]) == pytest.approx(t[-1], abs=1e-9), what
+        assert len(lines) == 1 and sig.name in lines[0], what
+        if "before the run" in lines[0]:  # an .ssp's folder appears while it is being read
+            assert not out.exists(), what
+        else:
+            assert str(out) in lines[0], what
+            t = check_csv(out)
+            if len(t) and " at t = " in lines[0]:  # stopped at a step boundary: the last row's time
+                assert fail_time(lines[0]) == pytest.approx(t[-1], abs=1e-9), what
+            mid_run += len(t) > 1
         assert list(tmpdir.iterdir()) == [], what
+    assert mid_run >= n // 2  # the signals mostly came while stepping
 
 
 def test_sigint_and_sigterm_end_the_run_cleanly(fmu_dir, tmp_path):
@@ -518,11 +525,11 @@ def test_libcosim_refuses_a_run_it_could_not_record(fmu_dir):
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
 def test_a_signal_before_the_run_removes_the_packages_folder(fmu_dir, tmp_path, sig):
-    # The checks before the run made slow (3 s), the signal comes while the .ssp's FMUs
+    # The checks before the run made slow (1.5 s), the signal comes while the .ssp's FMUs
     # sit unpacked in TMPDIR.
     slow = (
         "import time, lorentz_fmu.scenario as s; v = s.validate; "
-        "s.validate = lambda sc: (time.sleep(3), v(sc))"
+        "s.validate = lambda sc: (time.sleep(1.5), v(sc))"
     )
     tmpdir = tmp_path / "tmp"
     tmpdir.mkdir()
