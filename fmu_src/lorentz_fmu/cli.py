@@ -52,8 +52,28 @@ class _Stopped(BaseException):
         self.signum = signum
 
 
-def _raise_stopped(signum: int, frame) -> None:
-    raise _Stopped(signum)
+class _Stops:
+    """SIGINT and SIGTERM outside the run: raised at once as :class:`_Stopped` and also
+    recorded, because a raise that lands in a finalizer (a TemporaryDirectory's, a zip
+    file's) is swallowed by the interpreter; :meth:`check` between phases catches those."""
+
+    def __init__(self) -> None:
+        self.reset()
+
+    def reset(self) -> None:
+        self.signum = 0
+        self.after = ""  # once the files are written: what the stop message says of them
+
+    def __call__(self, signum: int, frame) -> None:
+        self.signum = self.signum or signum
+        raise _Stopped(signum)
+
+    def check(self) -> None:
+        if self.signum:
+            raise _Stopped(self.signum)
+
+
+_STOPS = _Stops()
 
 
 def _signal_name(signum: int) -> str:
@@ -114,6 +134,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
             raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
         else:
             sc = scn.load(args.scenario, build_dir=args.build_dir)
+        _STOPS.check()
         return _simulate(args, sc)
     finally:
         if sc is not None and sc.resources is not None:
@@ -135,6 +156,7 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     # The units this project builds come from its present sources: missing or stale, rebuild.
     if any(Path(p).resolve().parent == build_dir for p in sc.units.values()) and ensure_built(build_dir):
         print(f"built the units into {args.build_dir}/ from the installed sources", file=sys.stderr)
+    _STOPS.check()
     kinds = {n: Path(p).stem for n, p in sc.units.items()}
     torque = next((n for n, k in kinds.items() if k == "LorentzTorque"), None)
     attitude = next((n for n, k in kinds.items() if k == "RigidBodyAttitude"), None)
@@ -152,6 +174,7 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     if args.plot:
         _check_plot_format(Path(args.plot))
         _check_output(Path(args.plot), "--plot")
+    _STOPS.check()
     progress = _Progress(Path(args.scenario).stem)
     started = time.perf_counter()
     # From here to the files written, SIGINT and SIGTERM only set latch.signum: the run stops
@@ -184,13 +207,10 @@ def _simulate(args: argparse.Namespace, sc) -> int:
             title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s, {sc.frame}-frame torque"
             plot_coupled(result, args.plot, torque, attitude, title=title)
             print(f"wrote {args.plot}")
+    _STOPS.after = f"after the run; all {len(result)} rows are in {out}"
     if latch.signum:  # arrived after the last step: everything is written
-        print(
-            f"lorentz-fmu simulate: stopped by {_signal_name(latch.signum)} after the run; "
-            f"all {len(result)} rows are in {out}",
-            file=sys.stderr,
-        )
-        return 128 + latch.signum
+        raise _Stopped(latch.signum)
+    _STOPS.check()
     return 0
 
 
@@ -279,20 +299,28 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_cc.set_defaults(func=_cmd_cross_check)
     args = parser.parse_args(argv)
     previous = {}
+    _STOPS.reset()
+    unraisable = sys.unraisablehook
+
+    def quiet_stops(info) -> None:  # a stop raised in a finalizer: _STOPS has it, no traceback
+        if not isinstance(info.exc_value, _Stopped):
+            unraisable(info)
+
     if args.command == "simulate" and threading.current_thread() is threading.main_thread():
+        sys.unraisablehook = quiet_stops
         # Before and after the run (no unit loaded), a signal ends the command at once, with
         # its temporary folders removed; during the run simulate() defers it to a step boundary.
         for s in (signal.SIGINT, signal.SIGTERM):
             if signal.getsignal(s) is not signal.SIG_IGN:  # e.g. SIGINT in a background job
-                previous[s] = signal.signal(s, _raise_stopped)
+                previous[s] = signal.signal(s, _STOPS)
     try:
-        return args.func(args)
+        code = args.func(args)
+        if code == 0:
+            _STOPS.check()  # a signal whose raise a finalizer swallowed
+        return code
     except _Stopped as exc:
-        print(
-            f"lorentz-fmu {args.command}: stopped by {_signal_name(exc.signum)} "
-            "before the run; nothing written",
-            file=sys.stderr,
-        )
+        done = _STOPS.after or "before the run; nothing written"
+        print(f"lorentz-fmu {args.command}: stopped by {_signal_name(exc.signum)} {done}", file=sys.stderr)
         return 128 + exc.signum
     except (ValueError, OSError, KeyError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
@@ -301,6 +329,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         for s, handler in previous.items():
             signal.signal(s, signal.SIG_DFL if handler is None else handler)
+        sys.unraisablehook = unraisable
 
 
 if __name__ == "__main__":

@@ -574,3 +574,28 @@ def test_fmu_unit_does_not_terminate_an_instance_that_answered_fatal(monkeypatch
     with FmuUnit(torque_fmu, "torque") as u:
         u.initialize(0.0)
     assert terminated == [1]  # a healthy instance is terminated
+
+
+def test_a_signal_whose_exception_a_finalizer_swallows_still_stops_the_command(fmu_dir, tmp_path):
+    # The signal arrives while a __del__ runs (as it did in a TemporaryDirectory's cleanup):
+    # the interpreter ignores exceptions raised there, the command must not.
+    swallow = (
+        "import os, signal, lorentz_fmu.scenario as s; v = s.validate\n"
+        "class Finalized:\n"
+        "    def __del__(self):\n"
+        "        os.kill(os.getpid(), signal.SIGTERM)\n"
+        "        sum(range(1000))\n"
+        "def validate(sc):\n"
+        "    Finalized()\n"
+        "    return v(sc)\n"
+        "s.validate = validate"
+    )
+    tmpdir = tmp_path / "tmp"
+    tmpdir.mkdir()
+    out = tmp_path / "r.csv"
+    proc = cli_process(["simulate", SCENARIO, "--build-dir", fmu_dir, "--out", out], tmpdir, swallow)
+    _stdout, stderr = proc.communicate(timeout=60)
+    assert proc.returncode == 128 + signal.SIGTERM, stderr
+    expected = "lorentz-fmu simulate: stopped by SIGTERM before the run; nothing written"
+    assert stderr.strip().splitlines() == [expected]
+    assert not out.exists() and list(tmpdir.iterdir()) == []
