@@ -12,11 +12,19 @@ import time
 from collections.abc import Sequence
 from pathlib import Path
 
+from .native_build import NativeBuildError
+
 
 def _cmd_build(args: argparse.Namespace) -> int:
-    from .build import build_all
+    if args.native:
+        from .native_build import build_native
 
-    for path in build_all(args.out):
+        paths = build_native(args.out or Path("build") / "native")
+    else:
+        from .build import build_all
+
+        paths = build_all(args.out or "build")
+    for path in paths:
         print(path)
     return 0
 
@@ -133,7 +141,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
         elif args.ssv:
             raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
         else:
-            sc = scn.load(args.scenario, build_dir=args.build_dir)
+            sc = scn.load(args.scenario, build_dir=args.build_dir, native=args.native)
         _STOPS.check()
         return _simulate(args, sc)
     finally:
@@ -156,6 +164,13 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     # The units this project builds come from its present sources: missing or stale, rebuild.
     if any(Path(p).resolve().parent == build_dir for p in sc.units.values()) and ensure_built(build_dir):
         print(f"built the units into {args.build_dir}/ from the installed sources", file=sys.stderr)
+    native_dir = build_dir / scn.NATIVE_SUBDIR
+    if any(Path(p).resolve().parent == native_dir for p in sc.units.values()):
+        from .native_build import build_native, native_is_current
+
+        if not native_is_current(native_dir):
+            build_native(native_dir)
+            print(f"built the native units into {native_dir}/ with the C compiler", file=sys.stderr)
     _STOPS.check()
     kinds = {n: Path(p).stem for n, p in sc.units.items()}
     torque = next((n for n, k in kinds.items() if k == "LorentzTorque"), None)
@@ -258,7 +273,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="lorentz-fmu", description=__doc__)
     sub = parser.add_subparsers(dest="command", required=True)
     p_build = sub.add_parser("build", help="build every FMU (default into ./build)")
-    p_build.add_argument("--out", default="build", help="output folder (default: build)")
+    p_build.add_argument("--out", help="output folder (default: build, or build/native with --native)")
+    p_build.add_argument(
+        "--native", action="store_true", help="compile the native C units (no Python inside) instead"
+    )
     p_build.set_defaults(func=_cmd_build)
     p_sim = sub.add_parser("simulate", help="run a scenario (TOML) by fmpy-driven co-simulation")
     p_sim.add_argument(
@@ -288,6 +306,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         help="with an .ssp: replace a component's parameters from a parameter set (repeatable)",
     )
     p_sim.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
+    p_sim.add_argument(
+        "--native",
+        action="store_true",
+        help="run the native C build of the units (in <build-dir>/native, compiled if missing or stale)",
+    )
     p_sim.set_defaults(func=_cmd_simulate)
     p_env = sub.add_parser("host-env", help="print what a non-Python FMI host needs to load the FMUs")
     p_env.set_defaults(func=_cmd_host_env)
@@ -322,7 +345,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         done = _STOPS.after or "before the run; nothing written"
         print(f"lorentz-fmu {args.command}: stopped by {_signal_name(exc.signum)} {done}", file=sys.stderr)
         return 128 + exc.signum
-    except (ValueError, OSError, KeyError) as exc:
+    except (ValueError, OSError, KeyError, NativeBuildError) as exc:
         msg = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"lorentz-fmu {args.command}: error: {msg}", file=sys.stderr)
         return 2

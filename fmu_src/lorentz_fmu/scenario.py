@@ -14,13 +14,19 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .build import MODEL_IDENTIFIERS_BUILT as MODEL_IDENTIFIERS
+from .build import MODEL_IDENTIFIERS_BUILT
 from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, check_result_size, coupling
 
 if sys.version_info >= (3, 11):
     import tomllib
 else:  # pragma: no cover - Python 3.10
     import tomli as tomllib
+
+# ChargedSpacecraft (the pair in one unit, the torque inside the integrator) exists in the
+# native build only; the other units in both.
+NATIVE_ONLY = ("ChargedSpacecraft",)
+MODEL_IDENTIFIERS = (*MODEL_IDENTIFIERS_BUILT, *NATIVE_ONLY)
+NATIVE_SUBDIR = "native"  # the native build's folder inside the build folder
 
 
 class ScenarioError(ValueError):
@@ -112,9 +118,10 @@ def _read_toml(path: Path) -> dict:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
 
 
-def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
-    """Read a TOML scenario. ``fmu = "LorentzTorque"`` names a unit built into build_dir;
-    a value ending in .fmu is a file, relative to the scenario's folder."""
+def load(path: str | Path, build_dir: str | Path = "build", native: bool = False) -> Scenario:
+    """Read a TOML scenario. ``fmu = "LorentzTorque"`` names a unit built into build_dir
+    (into build_dir/native with ``native``, and always for a native-only unit); a value
+    ending in .fmu is a file, relative to the scenario's folder."""
     path = Path(path)
     doc = _read_toml(path)
     _known(f"{path}: the scenario", doc, TOP_KEYS)
@@ -136,7 +143,12 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
                 f"{path}: [units.{name}] fmu = {fmu!r} is neither a unit this project builds "
                 f"({', '.join(MODEL_IDENTIFIERS)}) nor a .fmu file"
             )
-        units[name] = (path.parent / fmu) if fmu.endswith(".fmu") else Path(build_dir) / f"{fmu}.fmu"
+        if fmu.endswith(".fmu"):
+            units[name] = path.parent / fmu
+        elif native or fmu in NATIVE_ONLY:
+            units[name] = Path(build_dir) / NATIVE_SUBDIR / f"{fmu}.fmu"
+        else:
+            units[name] = Path(build_dir) / f"{fmu}.fmu"
         parameters[name] = dict(_table(f"{path}: units.{name}.parameters", spec.get("parameters", {})))
     frame = _string(f"{path}: simulation.frame", sim.get("frame", "equatorial"))
     if "connections" in doc:
