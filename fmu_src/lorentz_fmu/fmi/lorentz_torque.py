@@ -1,4 +1,4 @@
-"""LorentzTorque: orbit, tilted-dipole field and electric torque as an FMI 2.0 CS slave.
+"""LorentzTorque: orbit, geomagnetic field and electric torque as an FMI 2.0 CS slave.
 
 Thin by design: it declares the variables, calls the physics and stores results.
 Direct feedthrough: outputs are evaluated lazily from the current time, parameters and
@@ -10,14 +10,17 @@ import math
 
 from pythonfmu.enums import Fmi2Status
 
+from ..physics import sky
 from ..physics.constants import R_EARTH
+from ..physics.epoch import SECONDS_PER_DAY
+from ..physics.igrf import check_jd
 from ..physics.reference import PERIOD, TORQUE, TorqueParameters
 from ..physics.torque_unit import ATTITUDE_OUTPUTS, ORBIT_OUTPUTS, OUTPUTS, TorqueUnitModel
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
 
-_ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu")
-_FIELD = (*_ORBIT, "beta_m", "eta_m0", "B0", "omega_earth")
+_ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu", "orbit_model")
+_FIELD = (*_ORBIT, "beta_m", "eta_m0", "B0", "omega_earth", "jd0", "field_model", "nmax")
 _Q = ("q1", "q2", "q3", "q4")
 _W = ("wx", "wy", "wz")
 _TORQUE_INIT = (*_FIELD, "Q", "d", "h", "torque_model", "cx", "cy", "cz", *_Q, *_W)
@@ -81,6 +84,38 @@ VARIABLES: list[Var] = [
     out("VZ", "m/s", "Velocity in N, Z", (), _ORBIT),
     out("f", "rad", "True anomaly (continuous, not wrapped)", (), _ORBIT),
     out("r", "m", "Geocentric distance", (), _ORBIT),
+    # Appended for the real sky (value references above unchanged).
+    param("jd0", "d", 2451545.0, "Julian date (UTC) of t = 0; scenarios accept an ISO 8601 date"),
+    Var(
+        "field_model",
+        "parameter",
+        "",
+        "1: the report's tilted dipole; 2: IGRF-14 to degree nmax; 3: the centred dipole of IGRF-14 at jd0",
+        1,
+        type="Integer",
+        min=1,
+        max=3,
+    ),
+    Var(
+        "nmax",
+        "parameter",
+        "",
+        "Degree of the IGRF-14 expansion (field_model 2)",
+        13,
+        type="Integer",
+        min=1,
+        max=13,
+    ),
+    Var(
+        "orbit_model",
+        "parameter",
+        "",
+        "1: Kepler; 2: Kepler with the secular J2 drift of the node, the perigee and the mean anomaly",
+        1,
+        type="Integer",
+        min=1,
+        max=2,
+    ),
 ]
 _STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
@@ -90,8 +125,9 @@ assert _OUTPUTS == OUTPUTS, "the FMU's outputs are the pipeline's, in order"
 QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
 
 DESCRIPTION = (
-    "Orbit (Kepler), tilted-dipole geomagnetic field and the electric (Lorentz) torque on a "
-    "charged satellite, after Bento, Orlando & Zanardi (INPE 2009), as an FMI 2.0 CS unit."
+    "Orbit (Kepler, optionally with J2's secular drift), geomagnetic field (the report's tilted "
+    "dipole, or IGRF-14 at an epoch) and the electric (Lorentz) torque on a charged satellite, "
+    "after Bento, Orlando & Zanardi (INPE 2009), as an FMI 2.0 CS unit."
 )
 DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": PERIOD, "stepSize": 1.0}
 
@@ -105,7 +141,26 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
             f"parameters a = {a!r} m and e = {e!r} put the perigee a(1 - e) = {a * (1 - e):.1f} m "
             f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
         )
+    if not errors:
+        try:  # jd0 inside IGRF-14's years when a field model uses the date
+            sky.check_sky_parameters(
+                values["jd0"], values["field_model"], values["nmax"], values["orbit_model"]
+            )
+        except ValueError as exc:
+            errors.append(f"parameter {exc}")
     return errors
+
+
+def date_error(jd0: float, field_model: int, t: float, what: str) -> str:
+    """Why IGRF-14 cannot be evaluated at t [s] after jd0 [d] ("" if it can, or if the field
+    model does not evaluate the coefficients after t = 0: only field_model 2 does)."""
+    if field_model != 2:
+        return ""
+    try:
+        check_jd(jd0 + t / SECONDS_PER_DAY, what=f"jd0 + {what} ({what} = {t!r} s)")
+    except ValueError as exc:
+        return str(exc)
+    return ""
 
 
 class LorentzTorque(GuardedSlave):
@@ -123,6 +178,7 @@ class LorentzTorque(GuardedSlave):
         self._params_changed = True
         self._valid = False  # parameters checked and good
         self._orbit_t: float | None = None
+        self._stop_time: float | None = None  # s, from fmi2SetupExperiment
         self._input_error = ""
         self._warned_norm = False
         register(self, VARIABLES, self._getter, self._setter)
@@ -152,10 +208,20 @@ class LorentzTorque(GuardedSlave):
 
     def setup_experiment(self, start_time, stop_time=None, tolerance=None):
         super().setup_experiment(start_time, stop_time, tolerance)
+        self._stop_time = None if stop_time is None else float(stop_time)
         self._dirty = True
 
     def _exit_initialization(self) -> None:
         errors = self._check_parameters()
+        if not errors:
+            # Under IGRF every time of the run must be inside its years: the start and, if the
+            # importer gave one, the stop (a later step beyond them is a Discard, _do_step).
+            times = {"startTime": self._t} | (
+                {} if self._stop_time is None else {"stopTime": self._stop_time}
+            )
+            errors += [
+                m for what, t in times.items() if (m := date_error(self.jd0, self.field_model, t, what))
+            ]
         if not errors:
             # The parameters' scale can overflow the field or the orbit (e.g. B0 = 1e308).
             self._evaluate()
@@ -173,6 +239,12 @@ class LorentzTorque(GuardedSlave):
             self._evaluate()
         if self._input_error:
             self.log(f"doStep at t = {current_time!r} s discarded: {self._input_error}", Fmi2Status.discard)
+            return False
+        why = date_error(self.jd0, self.field_model, current_time + step_size, "t")
+        if why:  # the outputs at t + h would need IGRF beyond its years
+            self.log(
+                f"doStep at t = {current_time!r} s, h = {step_size!r} s discarded: {why}", Fmi2Status.discard
+            )
             return False
         self._t = current_time + step_size
         self._dirty = True
@@ -197,7 +269,10 @@ class LorentzTorque(GuardedSlave):
         if type(state["warned_norm"]) is not bool:
             errors.append(f"warned_norm = {state['warned_norm']!r} is not a Boolean")
         if not errors and state["mode"] >= Mode.STEP_COMPLETE:
-            errors += parameter_errors({n: state["vars"][n] for n in _PARAMS})
+            values = {n: state["vars"][n] for n in _PARAMS}
+            errors += parameter_errors(values)
+            if not errors and (why := date_error(values["jd0"], values["field_model"], state["t"], "t")):
+                errors.append(why)
         return errors
 
     def _apply_state(self, state: dict) -> None:
@@ -227,7 +302,12 @@ class LorentzTorque(GuardedSlave):
             return
         t = self._t
         if self._orbit_t != t:
-            self._orbit = self._model.orbit(t)
+            try:
+                self._orbit = self._model.orbit(t)
+            except ValueError as exc:  # IGRF-14 outside its years (field_model 2): no value at t
+                self._values.update(dict.fromkeys(_OUTPUTS, math.nan))
+                self._reject(str(exc))
+                return
             self._orbit_t = t
         st, B_N = self._orbit
         self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(st, B_N), strict=True))

@@ -1,6 +1,9 @@
 """Every output of the LorentzTorque unit from its parameters, the time and its inputs: the
-one pipeline (elements -> propagate -> dipole axis -> field -> normalized q -> A(q) -> torque)
-that the FMU slave, the monolithic reference and the cross-check all call.
+one pipeline (elements -> propagate -> field -> normalized q -> A(q) -> torque) that the FMU
+slave, the monolithic reference and the cross-check all call.
+
+The field and the orbit follow field_model and orbit_model (physics/sky.py, issue 12); with
+both at 1 the pipeline is the report's, operation for operation.
 
 Standard library only (runs inside the FMU).
 """
@@ -10,9 +13,11 @@ from __future__ import annotations
 import math
 from dataclasses import asdict
 
+from . import sky
 from .attitude import dcm
-from .field import dipole_axis, dipole_field, eta_m_at
-from .orbit import Elements, OrbitState, initial_mean_anomaly, propagate
+from .igrf import dipole_parameters
+from .orbit import Elements, OrbitState, initial_mean_anomaly
+from .orbit_j2 import mean_elements
 from .reference import TorqueParameters
 from .torque import charge_moment_torque, report_torque
 from .vec import Mat3, Vec3, matvec, norm, tmatvec
@@ -29,16 +34,30 @@ class TorqueUnitModel:
     """The unit's physics for one parameter set (the orbit's constants computed once)."""
 
     def __init__(self, p: TorqueParameters):
+        """Raises ValueError naming jd0, field_model, nmax or orbit_model if one is invalid."""
+        sky.check_sky_parameters(p.jd0, p.field_model, p.nmax, p.orbit_model)
         self.p = p
-        self.elements = Elements(p.a, p.e, p.inc, p.raan, p.argp, p.f0, p.mu)
+        given = Elements(p.a, p.e, p.inc, p.raan, p.argp, p.f0, p.mu)
+        # J2's secular rates hold for mean elements; the given ones are osculating at t = 0.
+        self.elements = mean_elements(given) if p.orbit_model == 2 else given
         self.M0 = initial_mean_anomaly(self.elements)  # rad
+        # The dipole (B0 [T.m3], beta_m, eta_m0 [rad]): as given (1) or the epoch's (3). Under
+        # IGRF (2) the report torque's D = Q B0/(4 r³) (52) takes the epoch's centred-dipole B0,
+        # the dipole part of the field it is evaluated in.
+        self.B0, self.beta_m, self.eta_m0 = sky.dipole_of(p.field_model, p.jd0, p.B0, p.beta_m, p.eta_m0)
+        if p.field_model == 2:
+            self.B0 = dipole_parameters(p.jd0)[0]
 
     def orbit(self, t: float) -> tuple[OrbitState, Vec3]:
-        """The orbit state and the field B_N [T] at t [s]: (22)-(33), (20) with (34)-(36)."""
+        """The orbit state and the field B_N [T] at t [s]: (22)-(33) (with J2's drift for
+        orbit_model 2), then (20) with (34)-(36) or IGRF-14 (field_model 2). Raises ValueError
+        under IGRF if jd0 + t is outside 1900-2030."""
         p = self.p
-        st = propagate(self.elements, t, self.M0)
-        k_m = dipole_axis(p.beta_m, eta_m_at(p.eta_m0, p.omega_earth, t))
-        return st, dipole_field(st.i_o, st.r, k_m, p.B0)
+        st = sky.propagate_of(p.orbit_model, self.elements, t, self.M0)
+        B_N = sky.field_N_of(
+            p.field_model, st, t, p.jd0, p.nmax, self.B0, self.beta_m, self.eta_m0, p.omega_earth
+        )
+        return st, B_N
 
     def orbit_outputs(self, st: OrbitState, B_N: Vec3) -> tuple[float, ...]:
         """The ORBIT_OUTPUTS [T, m, m/s, rad, m]: they need no input."""
@@ -48,7 +67,7 @@ class TorqueUnitModel:
         """M_B [N.m], the electric torque in B by the chosen model."""
         p = self.p
         if p.torque_model == 1:
-            return report_torque(A_BN, w_B, B_N, st.r, p.Q, p.d, p.h, p.B0, p.omega_earth)
+            return report_torque(A_BN, w_B, B_N, st.r, p.Q, p.d, p.h, self.B0, p.omega_earth)
         offset = (p.cx, p.cy, p.cz)
         return charge_moment_torque(A_BN, w_B, st.r_N, st.v_N, B_N, p.Q, p.d, p.h, p.omega_earth, offset)
 
