@@ -7,6 +7,7 @@ problem raises :class:`ScenarioError` with one message that says what and where.
 
 from __future__ import annotations
 
+import datetime as _dt
 import math
 import sys
 from dataclasses import dataclass, field
@@ -16,6 +17,7 @@ from fmpy import read_model_description
 
 from .build import MODEL_IDENTIFIERS_BUILT
 from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, check_result_size, coupling
+from .physics.epoch import jd_from_iso
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -94,6 +96,31 @@ def _table(where: str, value) -> dict:
     return value
 
 
+DATE_PARAMETERS = ("jd0",)  # Julian-date parameters [d]: a scenario may give an ISO 8601 date
+
+
+def _date(where: str, value):
+    """A date parameter's value: a number as it is, an ISO 8601 string (or a TOML date-time,
+    UTC if it has no offset) as its Julian date [d]; ``where`` names the key in the message."""
+    if isinstance(value, (_dt.datetime, _dt.date)):
+        value = value.isoformat()
+    elif isinstance(value, _dt.time):
+        raise ScenarioError(
+            f"{where} = {value.isoformat()} is a time of day; a date is needed, e.g. 2026-12-13T00:00:00Z"
+        )
+    if not isinstance(value, str):
+        return value
+    try:
+        return jd_from_iso(value)
+    except ValueError as exc:  # its message starts with "jd0: " and names the text
+        raise ScenarioError(f"{where}: {str(exc).partition(': ')[2]}") from None
+
+
+def _dates(where: str, params: dict) -> dict:
+    """``params`` with its date parameters made Julian dates (:func:`_date`)."""
+    return {k: _date(f"{where}.{k}", v) if k in DATE_PARAMETERS else v for k, v in params.items()}
+
+
 def _known(where: str, table: dict, keys: tuple[str, ...]) -> None:
     for key in table:
         if key not in keys:
@@ -149,7 +176,8 @@ def load(path: str | Path, build_dir: str | Path = "build", native: bool = False
             units[name] = Path(build_dir) / NATIVE_SUBDIR / f"{fmu}.fmu"
         else:
             units[name] = Path(build_dir) / f"{fmu}.fmu"
-        parameters[name] = dict(_table(f"{path}: units.{name}.parameters", spec.get("parameters", {})))
+        where = f"{path}: units.{name}.parameters"
+        parameters[name] = _dates(where, dict(_table(where, spec.get("parameters", {}))))
     frame = _string(f"{path}: simulation.frame", sim.get("frame", "equatorial"))
     if "connections" in doc:
         links = doc["connections"]
@@ -196,7 +224,8 @@ def load(path: str | Path, build_dir: str | Path = "build", native: bool = False
 
 
 def parse_set(text: str) -> tuple[str, str, float | int]:
-    """'unit.name=value' -> (unit, name, number)."""
+    """'unit.name=value' -> (unit, name, number); a date parameter (jd0) also takes an ISO 8601
+    date, e.g. torque.jd0=2026-12-13T00:00:00Z, as its Julian date [d]."""
     target, sep, value = text.partition("=")
     unit, dot, name = target.strip().partition(".")
     if not sep or not dot or not unit or not name:
@@ -204,6 +233,8 @@ def parse_set(text: str) -> tuple[str, str, float | int]:
     try:
         number: float | int = int(value) if value.strip().lstrip("+-").isdigit() else float(value)
     except ValueError:
+        if name in DATE_PARAMETERS:  # not a number: it must be a date
+            return unit, name, _date(f"--set {text!r}: {name}", value.strip())
         raise ScenarioError(f"--set {text!r}: {value!r} is not a number") from None
     return unit, name, number
 

@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .cosim import Connection, coupling
 from .fmi import lorentz_torque, rigid_body_attitude
-from .fmi.variables import UNITS, Var
+from .fmi.variables import UNIT_FACTORS, UNITS, Var
 from .scenario import Scenario, ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -66,7 +66,10 @@ def parameter_set(
     units = ET.SubElement(root, _q(SSV, "Units"))
     for unit in sorted(used):
         u = ET.SubElement(units, _q(SSC, "Unit"), name=unit)
-        ET.SubElement(u, _q(SSC, "BaseUnit"), {k: str(e) for k, e in UNITS[unit].items()})
+        base = {k: str(e) for k, e in UNITS[unit].items()}
+        if unit in UNIT_FACTORS:  # the day: factor="86400", as in the modelDescription
+            base["factor"] = f"{UNIT_FACTORS[unit]:.17g}"
+        ET.SubElement(u, _q(SSC, "BaseUnit"), base)
     return root
 
 
@@ -116,7 +119,10 @@ def system_structure(
     units = ET.SubElement(root, _q(SSD, "Units"))
     for unit in used:
         u = ET.SubElement(units, _q(SSC, "Unit"), name=unit)
-        ET.SubElement(u, _q(SSC, "BaseUnit"), {k: str(e) for k, e in UNITS[unit].items()})
+        base = {k: str(e) for k, e in UNITS[unit].items()}
+        if unit in UNIT_FACTORS:  # the day: factor="86400", as in the modelDescription
+            base["factor"] = f"{UNIT_FACTORS[unit]:.17g}"
+        ET.SubElement(u, _q(SSC, "BaseUnit"), base)
     exp = ET.SubElement(root, _q(SSD, "DefaultExperiment"), startTime="0.0", stopTime=_num(stop))
     ann = ET.SubElement(
         ET.SubElement(exp, _q(SSD, "Annotations")), _q(SSC, "Annotation"), type="com.opensimulationplatform"
