@@ -13,11 +13,16 @@ from pythonfmu.enums import Fmi2Status
 from ..physics import sky
 from ..physics.constants import R_EARTH
 from ..physics.epoch import SECONDS_PER_DAY
-from ..physics.igrf import check_jd
+from ..physics.igrf import check_jd, load_coefficients
 from ..physics.reference import PERIOD, TORQUE, TorqueParameters
 from ..physics.torque_unit import ATTITUDE_OUTPUTS, ORBIT_OUTPUTS, OUTPUTS, TorqueUnitModel
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
+
+# pythonfmu imports the bundled package once per process, from the first instance's unzipped
+# folder, which the importer may delete while later instances run (fmpy's simulate_fmu, the
+# driver): read IGRF-14's coefficients now, while the file is there (cached, ~10 ms).
+load_coefficients()
 
 _ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu", "orbit_model")
 _FIELD = (*_ORBIT, "beta_m", "eta_m0", "B0", "omega_earth", "jd0", "field_model", "nmax")
