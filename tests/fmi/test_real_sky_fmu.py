@@ -319,3 +319,27 @@ def test_cli_runs_igrf_from_an_iso_date(fmu_dir, tmp_path):
     # checked against IGRF above; here: the date reached the unit)
     st = propagate(EL, 0.0)
     assert data["torqueB"][0] == pytest.approx(math.hypot(*igrf.field_N(st.r_N, JD0, 0.0)), abs=FIELD_TOL)
+
+
+PROBE = """
+import sys
+from lorentz_fmu.units import FmuUnit
+fmu = sys.argv[1]
+with FmuUnit(fmu, "first") as u:  # the package is imported from this folder, then it goes
+    u.initialize(0.0)
+with FmuUnit(fmu, "second") as u:
+    u.initialize(0.0, values={"jd0": 2461387.5, "field_model": 2})
+    print("B =", u.get(["B"])[0])
+"""
+
+
+def test_igrf_works_after_the_first_instance_folder_is_gone(torque_fmu):
+    # pythonfmu imports the bundled package once per process, from the first instance's
+    # unzipped folder; FmuUnit removes it at close. The coefficients must not be read from
+    # there later (they were: FileNotFoundError, fmi2Fatal). A child process: a fresh import.
+    proc = subprocess.run(
+        [sys.executable, "-c", PROBE, str(torque_fmu)], capture_output=True, text=True, timeout=120
+    )
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    B = float(proc.stdout.split("B =")[1])
+    assert 15e-6 < B < 60e-6  # T: a geomagnetic field at 750 km
