@@ -113,15 +113,17 @@ def plot_sky(runs: dict[str, np.ndarray], path: str) -> None:
 
     fig, axes = plt.subplots(5, 1, figsize=(9, 13), sharex=True)
     for name, res in runs.items():
-        hours = res["time"] / 3600.0
         dt = res["time"][1] - res["time"][0]
         width = max(1, min(len(res), round(600.0 / dt)))
         kernel = np.ones(width)
         count = np.convolve(np.ones(len(res)), kernel, mode="same")  # fewer samples at the ends
-        axes[0].plot(hours, 1e6 * res["torque.B"], lw=0.6, label=name)
+        every = max(1, round(5.0 / dt))  # plot a point per 5 s: the curves are smooth at that scale
+        hours = res["time"][::every] / 3600.0
+        axes[0].plot(hours, 1e6 * res["torque.B"][::every], lw=0.6, label=name)
         for ax, c in zip(axes[1:4], "XYZ", strict=True):
-            ax.plot(hours, np.convolve(res[f"torque.M{c}"], kernel, mode="same") / count, lw=0.8, label=name)
-        axes[4].plot(hours, res["drift_deg"], lw=0.9, label=name)
+            mean = np.convolve(res[f"torque.M{c}"], kernel, mode="same") / count
+            ax.plot(hours, mean[::every], lw=0.8, label=name)
+        axes[4].plot(hours, res["drift_deg"][::every], lw=0.9, label=name)
     axes[0].set_ylabel("|B| [µT]")
     for ax, c in zip(axes[1:4], "XYZ", strict=True):
         ax.set_ylabel(f"M{c} [N·m]\n10-min mean")
@@ -132,7 +134,7 @@ def plot_sky(runs: dict[str, np.ndarray], path: str) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=80)
     plt.close(fig)
 
 
