@@ -4,6 +4,7 @@ into a temporary folder (so the suite never depends on a stale build/)."""
 from pathlib import Path
 
 import pytest
+from c_hosting import HOST_SOURCE, compile_c
 from lorentz_fmu.build import build_all
 
 
@@ -38,3 +39,9 @@ def examples():
         return SimpleNamespace(**{n: importlib.import_module(n) for n in names})
     finally:
         sys.path.remove(str(root))
+
+
+@pytest.fixture(scope="session")
+def c_host(tmp_path_factory) -> Path:
+    """The plain C FMI host of tests/interop/host/host.c, compiled once."""
+    return compile_c(HOST_SOURCE, tmp_path_factory.mktemp("host") / "host")

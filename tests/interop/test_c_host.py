@@ -2,16 +2,14 @@
 system C compiler against the FMI 2.0 headers that fmpy ships, run with the environment
 that `lorentz-fmu host-env` prints (the README's recipe), compared with fmpy."""
 
-import math
-import shutil
 import subprocess
 import sys
 import zipfile
 from pathlib import Path
 
-import fmpy
 import numpy as np
 import pytest
+from c_hosting import HOST_CASES
 from fmpy import read_model_description
 from lorentz_fmu.units import FmuUnit
 
@@ -20,26 +18,8 @@ HOST_AGREEMENT_TOL = 1e-12  # same binary, same inputs: the hosts may differ onl
 
 
 @pytest.fixture(scope="module")
-def host(tmp_path_factory) -> Path:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    exe = tmp_path_factory.mktemp("host") / "host"
-    subprocess.run(
-        [
-            cc,
-            "-O1",
-            "-Wall",
-            "-Werror",
-            "-o",
-            str(exe),
-            str(HERE / "host" / "host.c"),
-            f"-I{Path(fmpy.__file__).parent / 'c-code'}",
-            "-ldl",
-        ],
-        check=True,
-    )
-    return exe
+def host(c_host) -> Path:
+    return c_host
 
 
 @pytest.fixture(scope="module")
@@ -55,18 +35,7 @@ def host_env() -> dict[str, str]:
     return env
 
 
-CASES = {
-    "LorentzTorque": (
-        {"Q": 1.0, "q1": 0.1, "q2": -0.2, "q3": 0.3, "q4": math.sqrt(0.86), "wx": 0.1, "wz": 3.0},
-        ["Mx", "My", "Mz", "MX", "MY", "MZ", "B", "X", "Y", "Z", "f"],
-        10.0,
-    ),
-    "RigidBodyAttitude": (
-        {"MX": 1e-3, "Mz": 2e-3},
-        ["q1", "q2", "q3", "q4", "wx", "wy", "wz", "HX", "T_rot"],
-        0.1,
-    ),
-}
+CASES = HOST_CASES
 
 
 @pytest.mark.parametrize("model", sorted(CASES))

@@ -11,6 +11,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from c_hosting import HOST_CASES, HOST_SOURCE, compile_c
 from fmpy import read_model_description
 from lorentz_fmu.units import OK, FmuUnit
 
@@ -19,33 +20,12 @@ HEADERS = Path(fmpy.__file__).parent / "c-code"
 HOST_REL_TOL = 1e-12  # 1, of each column's largest magnitude: the same arithmetic in both builds
 
 
-def compile_c(source: Path, exe: Path) -> Path:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    subprocess.run(
-        [cc, "-O1", "-Wall", "-Werror", "-o", str(exe), str(source), f"-I{HEADERS}", "-ldl"], check=True
-    )
-    return exe
-
-
-CASES = {
-    "LorentzTorque": (
-        {"Q": 1.0, "q1": 0.1, "q2": -0.2, "q3": 0.3, "q4": math.sqrt(0.86), "wx": 0.1, "wz": 3.0},
-        ["Mx", "My", "Mz", "MX", "MY", "MZ", "B", "X", "Y", "Z", "f"],
-        10.0,
-    ),
-    "RigidBodyAttitude": (
-        {"MX": 1e-3, "Mz": 2e-3},
-        ["q1", "q2", "q3", "q4", "wx", "wy", "wz", "HX", "T_rot"],
-        0.1,
-    ),
-}
+CASES = HOST_CASES
 
 
 @pytest.mark.parametrize("model", sorted(CASES))
 def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_dir, tmp_path):
-    host = compile_c(HERE.parent / "interop" / "host" / "host.c", tmp_path / "host")
+    host = compile_c(HOST_SOURCE, tmp_path / "host")
     values, outputs, step = CASES[model]
     fmu = native_dir / f"{model}.fmu"
     md = read_model_description(str(fmu))
