@@ -251,24 +251,16 @@ def test_soak_of_200_fresh_processes_has_no_abnormal_exit(fmu_dir):
 
 # --- exit of a C host under valgrind --------------------------------------------------------
 # There pythonfmu started Python itself, so the FMU leaves its guard alone (resetting it would
-# finalize Python under the call); tests/host/host.c resets it after its last instance.
+# finalize Python under the call); tests/interop/host/host.c resets it after its last instance.
 @pytest.mark.slow
 @requires_valgrind
 @linux_only
-def test_c_host_exit_writes_nothing_into_freed_memory(attitude_fmu, tmp_path):
+def test_c_host_exit_writes_nothing_into_freed_memory(attitude_fmu, c_host, tmp_path):
     import zipfile
 
-    import fmpy
     from fmpy import read_model_description
 
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    host = tmp_path / "host"
-    c_code = Path(fmpy.__file__).parent / "c-code"
-    subprocess.run(
-        [cc, "-O1", "-o", str(host), str(HERE.parent / "host" / "host.c"), f"-I{c_code}", "-ldl"], check=True
-    )
+    host = c_host
     env_lines = subprocess.run(
         [sys.executable, "-m", "lorentz_fmu.cli", "host-env"], capture_output=True, text=True, check=True
     ).stdout.splitlines()
