@@ -1,4 +1,4 @@
-"""Both FMUs in a non-Python host: a small C program (tests/host/host.c) built here with the
+"""Both FMUs in a non-Python host: a small C program (tests/interop/host/host.c) built here with the
 system C compiler against the FMI 2.0 headers that fmpy ships, run with the environment
 that `lorentz-fmu host-env` prints (the README's recipe), compared with fmpy."""
 
