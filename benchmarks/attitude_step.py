@@ -16,13 +16,13 @@ import tempfile
 import time
 
 from lorentz_fmu.build import Unit, build_unit
-from lorentz_fmu.units import FmuUnit
+from lorentz_fmu.cosim.instance import FmuInstance
 
 STATE = ["q1", "q2", "q3", "q4", "wx", "wy", "wz"]
 H = 0.1  # s, the communication step
 
 
-def time_steps(unit: FmuUnit, t0: float, n: int) -> float:
+def time_steps(unit: FmuInstance, t0: float, n: int) -> float:
     """s per step: doStep(t, H) then getReal of the state outputs, n times."""
     slave = unit.slave
     vrs = [unit.vr(name) for name in STATE]
@@ -43,7 +43,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         real_fmu = build_unit(Unit("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp)
         noop_fmu = build_unit(Unit("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp)
-        with FmuUnit(real_fmu, "attitude") as real, FmuUnit(noop_fmu, "noop") as noop:
+        with FmuInstance(real_fmu, "attitude") as real, FmuInstance(noop_fmu, "noop") as noop:
             real.initialize(0.0)
             noop.initialize(0.0)
             t_real = t_noop = 0.0

@@ -28,7 +28,7 @@ import numpy as np
 from lorentz_fmu.build import build_all
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
 from lorentz_fmu.native_build import build_native, build_noop
-from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.cosim.instance import OK, FmuInstance
 from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
@@ -51,7 +51,7 @@ def pair(units, stop: float, step: float = STEP):
 def spacecraft(fmu, stop: float, tol: float) -> np.ndarray:
     """The state (q1..q4, wx, wy, wz) at stop, stepping with CS_STEP (and reading it each
     step), the unit's integrator at rtol = atol = tol."""
-    with FmuUnit(fmu, "spacecraft") as u:
+    with FmuInstance(fmu, "spacecraft") as u:
         u.initialize(0.0, values={"Q": 1.0, "rtol": tol, "atol": tol})
         vrs = [u.vr(n) for n in STATE]
         n = math.ceil(stop / CS_STEP - 1e-9)

@@ -156,7 +156,7 @@ def extract_fmu(fmu: str | Path, unzip_dir: str | Path | None = None) -> str:
 
 
 def unzip_dir_for(fmu: str | Path, unzip_dir: str | Path | None = None) -> str:
-    """The folder FmuUnit runs the FMU from: a new safe extraction if unzip_dir is None,
+    """The folder FmuInstance runs the FMU from: a new safe extraction if unzip_dir is None,
     else unzip_dir (already extracted by the caller), after checking that pythonfmu can
     load the unit from it. Raises ExtractionPathError instead of letting fmi2Instantiate crash."""
     fmu = Path(fmu)

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from fmpy.util import write_csv
 from lorentz_fmu.cosim import STATE_OUTPUTS, Connection, CoSimulationError, coupling, simulate
-from lorentz_fmu.units import FmuUnit
+from lorentz_fmu.cosim.instance import FmuInstance
 from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic, torque_function
 
@@ -26,7 +26,7 @@ def test_zero_charge_coupled_run_equals_the_attitude_unit_alone(units, attitude_
         parameters={"torque": {"Q": 0.0}},
         outputs=STATE_COLS,
     )
-    with FmuUnit(attitude_fmu, "alone") as u:
+    with FmuInstance(attitude_fmu, "alone") as u:
         u.initialize(0.0)
         alone = [u.get(list(STATE_OUTPUTS))]
         for k in range(600):

@@ -11,7 +11,7 @@ from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from lorentz_fmu.physics import reference as ref
-from lorentz_fmu.units import DISCARD, FATAL, OK, WARNING, FmuUnit
+from lorentz_fmu.cosim.instance import DISCARD, FATAL, OK, WARNING, FmuInstance
 from torque_oracle import INPUTS, OUTPUTS, expected_outputs, max_group_error
 
 PLUMBING_REL_TOL = 1e-12  # the FMU and the oracle run the same physics: only plumbing can differ
@@ -23,7 +23,7 @@ def random_quaternion():
     return q / np.linalg.norm(q)
 
 
-def read_outputs(unit: FmuUnit) -> dict[str, float]:
+def read_outputs(unit: FmuInstance) -> dict[str, float]:
     return dict(zip(OUTPUTS, unit.get(OUTPUTS), strict=True))
 
 
@@ -58,7 +58,7 @@ def test_model_description_units_ranges_and_dependencies(torque_fmu):
 
 def test_set_inputs_then_get_outputs_without_doStep(torque_fmu):
     params = {"Q": 0.5, "torque_model": 1}
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(123.0, values=params)
         for _ in range(20):
             q, w = random_quaternion(), rng.normal(size=3)
@@ -68,7 +68,7 @@ def test_set_inputs_then_get_outputs_without_doStep(torque_fmu):
 
 def test_after_doStep_outputs_belong_to_t_plus_h(torque_fmu):
     q, w = random_quaternion(), np.array([0.1, -0.2, 3.0])
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(0.0, values={"Q": 1.0})
         u.set(dict(zip(INPUTS, [*q, *w], strict=True)))
         t = 0.0
@@ -131,7 +131,7 @@ def test_random_parameters_over_valid_ranges(torque_fmu, seed):
         "cy": g.normal(0, 0.2),
         "cz": g.normal(0, 0.2),
     }
-    with FmuUnit(torque_fmu, f"torque{seed}") as u:
+    with FmuInstance(torque_fmu, f"torque{seed}") as u:
         t0 = float(g.uniform(-1e4, 1e4))
         u.initialize(t0, values=params)
         t = t0
@@ -150,7 +150,7 @@ def test_random_parameters_over_valid_ranges(torque_fmu, seed):
 def test_two_instances_in_one_process_do_not_interfere(torque_fmu):
     p1, p2 = {"Q": 1.0, "a": 7.0e6}, {"Q": -3.0, "a": 8.0e6, "torque_model": 2, "cz": 0.1}
     q, w = random_quaternion(), np.array([0.2, 0.1, 2.0])
-    with FmuUnit(torque_fmu, "one") as u1, FmuUnit(torque_fmu, "two") as u2:
+    with FmuInstance(torque_fmu, "one") as u1, FmuInstance(torque_fmu, "two") as u2:
         u1.initialize(0.0, values=p1)
         u2.initialize(0.0, values=p2)
         for u in (u1, u2):
@@ -181,7 +181,7 @@ BAD_PARAMETERS = [
 
 @pytest.mark.parametrize(("name", "value", "text"), BAD_PARAMETERS)
 def test_bad_parameter_is_rejected_with_a_clear_message(torque_fmu, name, value, text):
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         with pytest.raises(FMICallException) as exc:
             u.initialize(0.0, values={name: value})
         assert exc.value.status == FATAL  # pythonfmu's only non-OK status for a failing call
@@ -191,7 +191,7 @@ def test_bad_parameter_is_rejected_with_a_clear_message(torque_fmu, name, value,
 
 
 def test_perigee_below_earth_surface_is_rejected(torque_fmu):
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         with pytest.raises(FMICallException):
             u.initialize(0.0, values={"a": 7.0e6, "e": 0.2})
         (msg,) = [m.message for m in u.messages if m.status == 3]
@@ -209,7 +209,7 @@ def test_perigee_below_earth_surface_is_rejected(torque_fmu):
     ],
 )
 def test_bad_inputs_discard_the_step_and_never_emit_nan(torque_fmu, q, w, text):
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(0.0, values={"Q": 1.0})
         u.set(dict(zip(INPUTS, [0, 0, 0, 1, 0.1, 0.2, 3.0], strict=True)))
         good = read_outputs(u)
@@ -227,7 +227,7 @@ def test_bad_inputs_discard_the_step_and_never_emit_nan(torque_fmu, q, w, text):
 def test_non_unit_quaternion_is_normalized_and_logged_once(torque_fmu):
     q = np.array([0.1, 0.2, 0.3, 0.9]) * 1.01
     w = np.array([0.1, 0.2, 3.0])
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(0.0, values={"Q": 1.0})
         u.set(dict(zip(INPUTS, [*q, *w], strict=True)))
         assert max_group_error(read_outputs(u), expected_outputs({"Q": 1.0}, 0.0, q, w)) < PLUMBING_REL_TOL
@@ -250,9 +250,9 @@ def test_repeated_rejection_and_instantiation_never_crash_the_importer(torque_fm
     # in a child process so that a crash fails this test instead of killing the suite.
     proc = run_python(f"""
         from fmpy.fmi1 import FMICallException
-        from lorentz_fmu.units import FmuUnit
+        from lorentz_fmu.cosim.instance import FmuInstance
         for i in range(25):
-            with FmuUnit({str(torque_fmu)!r}, f"i{{i}}") as u:
+            with FmuInstance({str(torque_fmu)!r}, f"i{{i}}") as u:
                 try:
                     u.initialize(0.0, values={{"e": 2.0}} if i % 2 else {{}})
                 except FMICallException:

@@ -8,7 +8,7 @@ import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from lorentz_fmu.physics import reference as ref
-from lorentz_fmu.units import DISCARD, FATAL, OK, FmuUnit
+from lorentz_fmu.cosim.instance import DISCARD, FATAL, OK, FmuInstance
 from scipy.integrate import solve_ivp
 from scipy.special import ellipj, ellipkinc
 
@@ -19,7 +19,7 @@ TORQUE_N = ["MX", "MY", "MZ"]
 
 def run(fmu, stop, step, params=None, inputs=None, outputs=STATE, name="attitude"):
     """Outputs at every communication point, as an array (time first)."""
-    with FmuUnit(fmu, name) as u:
+    with FmuInstance(fmu, name) as u:
         u.initialize(0.0, values=params or {})
         if inputs:
             u.set(inputs)
@@ -176,7 +176,7 @@ def test_result_does_not_depend_on_the_communication_step(attitude_fmu):
 
 
 def test_communication_steps_from_1e_minus_4_to_1e3_s(attitude_fmu):
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         u.initialize(0.0)
         t = 0.0
         for h in [1e-4] * 5 + [1e3]:
@@ -188,7 +188,7 @@ def test_communication_steps_from_1e_minus_4_to_1e3_s(attitude_fmu):
 
 def test_fmu_state_rollback_redoes_steps_bit_identically(attitude_fmu):
     outputs = [*STATE, "HX", "T_rot", "n_steps"]
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         u.initialize(0.0)
         u.set({"MX": 1e-3, "Mz": -2e-3})
         for k in range(3):
@@ -228,7 +228,7 @@ BAD_PARAMETERS = [
 
 @pytest.mark.parametrize(("values", "text", "valid"), BAD_PARAMETERS)
 def test_bad_parameters_are_rejected_with_a_clear_message(attitude_fmu, values, text, valid):
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         with pytest.raises(FMICallException) as exc:
             u.initialize(0.0, values=values)
         assert exc.value.status == FATAL
@@ -238,7 +238,7 @@ def test_bad_parameters_are_rejected_with_a_clear_message(attitude_fmu, values, 
 
 @pytest.mark.parametrize("bad", [math.nan, math.inf])
 def test_non_finite_torque_discards_the_step_and_keeps_the_state(attitude_fmu, bad):
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         u.initialize(0.0)
         assert u.do_step(0.0, 0.1) == OK
         before = u.get(STATE)
@@ -253,7 +253,7 @@ def test_non_finite_torque_discards_the_step_and_keeps_the_state(attitude_fmu, b
 
 def test_unreachable_tolerance_discards_with_a_message_not_a_hang(attitude_fmu):
     # atol = 1e-300 asks the zero quaternion components for 300 digits: step-size underflow.
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         u.initialize(0.0, values={"rtol": 1e-14, "atol": 1e-300})
         before = u.get(STATE)
         assert u.do_step(0.0, 100.0) == DISCARD
@@ -263,7 +263,7 @@ def test_unreachable_tolerance_discards_with_a_message_not_a_hang(attitude_fmu):
 
 
 def test_work_limit_discards_a_step_that_needs_too_many_internal_steps(attitude_fmu):
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         u.initialize(0.0, values={"max_steps": 100})
         assert u.do_step(0.0, 1.0) == OK  # about ten internal steps
         before = u.get(STATE)
@@ -277,7 +277,7 @@ def test_a_torque_ramp_gives_the_closed_form_of_a_body_at_rest(attitude_fmu):
     # Mz(t) = k t from rest about a principal axis: wz = k t² / (2 Iz), angle = k t³ / (6 Iz).
     k, Iz = 1e-3, ref.INERTIA[2]
     rest = {"wx_0": 0.0, "wy_0": 0.0, "wz_0": 0.0}
-    with FmuUnit(attitude_fmu, "attitude") as u:
+    with FmuInstance(attitude_fmu, "attitude") as u:
         u.initialize(0.0, values=rest)
         t = 0.0
         for _ in range(20):  # the master gives each step's start value and rate

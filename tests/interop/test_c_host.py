@@ -13,7 +13,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from lorentz_fmu.units import FmuUnit
+from lorentz_fmu.cosim.instance import FmuInstance
 
 HERE = Path(__file__).resolve().parent
 HOST_AGREEMENT_TOL = 1e-12  # same binary, same inputs: the hosts may differ only by round-off
@@ -92,7 +92,7 @@ def test_c_host_reproduces_fmpy(model, fmu_dir, host, host_env, tmp_path):
     )
     assert proc.returncode == 0, proc.stderr[-3000:]
     c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
-    with FmuUnit(fmu, model) as u:
+    with FmuInstance(fmu, model) as u:
         u.slave.setupExperiment(startTime=0.0)
         u.set(values)
         u.slave.enterInitializationMode()

@@ -58,7 +58,7 @@ def libcosim():
 
 
 def final_states(fmu_dir, tmp_path, stop, steps):
-    from lorentz_fmu.engines.libcosim import simulate_libcosim
+    from lorentz_fmu.cosim.engines.libcosim import simulate_libcosim
 
     units = {"attitude": fmu_dir / "RigidBodyAttitude.fmu", "torque": fmu_dir / "LorentzTorque.fmu"}
     rows = []

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.fmi import rigid_body_attitude as rba
-from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.cosim.instance import OK, FmuInstance
 
 AGREEMENT_REL_TOL = 1e-12  # 1, of each output's largest magnitude over the run
 TORQUE_OUTPUTS = [v.name for v in lt.VARIABLES if v.causality == "output"]
@@ -53,7 +53,7 @@ def random_torque_inputs(rng: np.random.Generator) -> dict[str, float]:
 
 def run_torque(fmu, params, input_seq, times) -> np.ndarray:
     rows = []
-    with FmuUnit(fmu, "torque") as u:
+    with FmuInstance(fmu, "torque") as u:
         u.initialize(float(times[0]), values=params)
         for k, inputs in enumerate(input_seq):
             u.set(inputs)
@@ -104,7 +104,7 @@ def random_attitude_parameters(rng: np.random.Generator) -> dict[str, float]:
 
 def run_attitude(fmu, params, input_seq, h) -> np.ndarray:
     rows = []
-    with FmuUnit(fmu, "attitude") as u:
+    with FmuInstance(fmu, "attitude") as u:
         u.initialize(0.0, values=params)
         rows.append(u.get(ATTITUDE_OUTPUTS))
         for k, inputs in enumerate(input_seq):

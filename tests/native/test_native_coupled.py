@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
 from lorentz_fmu.fmi import lorentz_torque as lt
-from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.cosim.instance import OK, FmuInstance
 from lorentz_fmu.verification.accuracy import torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
@@ -41,7 +41,7 @@ def test_reference_scenario_agrees_with_the_python_pair(
 
 def run_spacecraft(fmu, stop, step, params) -> tuple[np.ndarray, np.ndarray]:
     names = [*STATE, *(v.name for v in lt.VARIABLES if v.causality == "output")]
-    with FmuUnit(fmu, "spacecraft") as u:
+    with FmuInstance(fmu, "spacecraft") as u:
         u.initialize(0.0, values=params)
         rows = [u.get(names)]
         n = round(stop / step)
@@ -72,7 +72,7 @@ def test_charged_spacecraft_torque_outputs_are_the_torque_units(native_spacecraf
     t, rows = run_spacecraft(native_spacecraft, 100.0, 10.0, params)
     outs = [v.name for v in lt.VARIABLES if v.causality == "output"]
     torque_params = {k: v for k, v in params.items() if k in {v.name for v in lt.VARIABLES}}
-    with FmuUnit(native_torque, "torque") as u:
+    with FmuInstance(native_torque, "torque") as u:
         u.initialize(0.0, values=torque_params)
         expected = []
         for k, row in enumerate(rows):

@@ -18,7 +18,7 @@ RSS_GROWTH_LIMIT_KB = 1024  # kB, for 2,000 instances and 20,000 state round tri
 
 def test_libcosim_runs_the_ssp_package_with_native_units(native_dir, tmp_path):
     pytest.importorskip("libcosimpy")
-    from lorentz_fmu.engines.libcosim import simulate_libcosim
+    from lorentz_fmu.cosim.engines.libcosim import simulate_libcosim
 
     stop, h = 10.0, 0.1
     ssp = write_ssp(native_dir, tmp_path / "native.ssp", step=h, parameters={"torque": {"Q": 1.0}})

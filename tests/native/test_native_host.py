@@ -12,7 +12,7 @@ import fmpy
 import numpy as np
 import pytest
 from fmpy import read_model_description
-from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.cosim.instance import OK, FmuInstance
 
 HERE = Path(__file__).resolve().parent
 HEADERS = Path(fmpy.__file__).parent / "c-code"
@@ -66,7 +66,7 @@ def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_d
     assert proc.returncode == 0, proc.stderr[-3000:]
     c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
     # the reference: the pythonfmu build of the same unit, through fmpy
-    with FmuUnit(fmu_dir / f"{model}.fmu", model) as u:
+    with FmuInstance(fmu_dir / f"{model}.fmu", model) as u:
         u.initialize(0.0, values=values)
         rows = [[0.0, *u.get(outputs)]]
         for k in range(100):
@@ -134,7 +134,7 @@ def test_a_copy_compiled_from_its_own_sources_runs_and_agrees(native_torque, tmp
     values, outputs, step = CASES["LorentzTorque"]
 
     def run(fmu):
-        with FmuUnit(fmu, "t") as u:
+        with FmuInstance(fmu, "t") as u:
             u.initialize(0.0, values=values)
             rows = [u.get(outputs)]
             for k in range(20):

@@ -14,7 +14,7 @@ from fmpy.validation import validate_fmu
 from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.fmi import rigid_body_attitude as rba
 from lorentz_fmu.native_build import CS_VARIABLES
-from lorentz_fmu.units import DISCARD, ERROR, OK, FmuUnit
+from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, FmuInstance
 
 PAIRS = [
     ("LorentzTorque", "torque_fmu", "native_torque"),
@@ -70,16 +70,16 @@ def test_charged_spacecraft_has_both_units_parameters_and_outputs(native_spacecr
 # --- bad calls -------------------------------------------------------------------------------
 
 
-def messages(u: FmuUnit, status: int) -> list[str]:
+def messages(u: FmuInstance, status: int) -> list[str]:
     return [m.message for m in u.messages if m.status == status]
 
 
-def raw(u: FmuUnit, fn: str, *args) -> int:
+def raw(u: FmuInstance, fn: str, *args) -> int:
     return getattr(u.slave.dll, fn)(u.component, *args)
 
 
 def test_state_machine_is_enforced(native_torque):
-    with FmuUnit(native_torque, "t") as u:
+    with FmuInstance(native_torque, "t") as u:
         assert raw(u, "fmi2DoStep", 0.0, 1.0, 1) == ERROR  # before initialization
         assert raw(u, "fmi2EnterInitializationMode") == OK
         assert raw(u, "fmi2EnterInitializationMode") == ERROR  # twice
@@ -125,7 +125,7 @@ def test_wrong_guid_gives_no_instance_and_a_message(native_torque, tmp_path):
 
 
 def test_value_references_and_types_are_checked(native_torque):
-    with FmuUnit(native_torque, "t") as u:
+    with FmuInstance(native_torque, "t") as u:
         u.initialize(0.0)
         buf = (ctypes.c_double * 1)()
         ibuf = (ctypes.c_int * 1)()
@@ -172,7 +172,7 @@ def test_bad_parameters_give_the_python_units_messages(model, native_dir):
     mod = PY_CHECKS[model]
     defaults = {v.name: v.start for v in mod.VARIABLES if v.causality == "parameter"}
     for bad in BAD[model]:
-        with FmuUnit(native_dir / f"{model}.fmu", "u") as u:
+        with FmuInstance(native_dir / f"{model}.fmu", "u") as u:
             with pytest.raises(FMICallException) as exc:
                 u.initialize(0.0, values=bad)
             assert exc.value.status == ERROR
@@ -180,7 +180,7 @@ def test_bad_parameters_give_the_python_units_messages(model, native_dir):
 
 
 def test_do_step_checks_its_arguments(native_attitude):
-    with FmuUnit(native_attitude, "a") as u:
+    with FmuInstance(native_attitude, "a") as u:
         u.initialize(0.0)
         assert u.do_step(0.0, math.nan) == ERROR
         assert u.do_step(0.0, -1.0) == ERROR
@@ -197,14 +197,14 @@ def test_do_step_checks_its_arguments(native_attitude):
 
 
 def test_torque_unit_discards_non_finite_results_and_keeps_outputs(native_torque):
-    with FmuUnit(native_torque, "t") as u:
+    with FmuInstance(native_torque, "t") as u:
         u.initialize(0.0, values={"Q": 1e300, "B0": 1e308})
         u.set({"wz": 3.0})
         assert u.do_step(0.0, 1.0) == DISCARD
         assert "non-finite" in messages(u, DISCARD)[-1]
         m = u.get(["Mx", "MX", "B", "BX"])
         assert all(math.isfinite(x) for x in m)
-    with FmuUnit(native_torque, "t") as u:
+    with FmuInstance(native_torque, "t") as u:
         u.initialize(0.0, values={"Q": 1.0})
         u.set({"wz": 3.0})
         good = u.get(["Mx", "My", "Mz"])
@@ -219,7 +219,7 @@ def test_torque_unit_discards_non_finite_results_and_keeps_outputs(native_torque
 
 def test_state_roll_back_and_serialize_reproduce_the_step(native_attitude):
     outs = ["q1", "q2", "q3", "q4", "wx", "wy", "wz"]
-    with FmuUnit(native_attitude, "a") as u:
+    with FmuInstance(native_attitude, "a") as u:
         u.initialize(0.0, values={"MX": 1e-2})
         assert u.do_step(0.0, 0.5) == OK
         state = u.slave.getFMUstate()
@@ -241,10 +241,10 @@ def test_state_roll_back_and_serialize_reproduce_the_step(native_attitude):
 
 
 def test_bad_states_are_refused_before_anything_is_applied(native_attitude, native_torque):
-    with FmuUnit(native_torque, "t") as other:
+    with FmuInstance(native_torque, "t") as other:
         other.initialize(0.0)
         foreign = other.slave.serializeFMUstate(other.slave.getFMUstate())
-    with FmuUnit(native_attitude, "a") as u:
+    with FmuInstance(native_attitude, "a") as u:
         u.initialize(0.0)
         assert u.do_step(0.0, 1.0) == OK
         blob = bytes(u.slave.serializeFMUstate(u.slave.getFMUstate()))
@@ -254,7 +254,7 @@ def test_bad_states_are_refused_before_anything_is_applied(native_attitude, nati
         for bad in (foreign, blob[:-8], b"\0" * len(blob), bytes(damaged)):
             with pytest.raises(FMICallException):
                 u.slave.deSerializeFMUstate(bad)
-        with FmuUnit(native_torque, "t2") as other:
+        with FmuInstance(native_torque, "t2") as other:
             other.initialize(0.0)
             st = other.slave.getFMUstate()
             with pytest.raises(FMICallException):

@@ -31,7 +31,7 @@ def session(fmu_dir: Path, steps: int) -> str:
     """One coupled session in this process; returns the summary line."""
     from fmpy.fmi1 import FMICallException
     from lorentz_fmu.cosim import coupling, simulate
-    from lorentz_fmu.units import FmuUnit
+    from lorentz_fmu.cosim.instance import FmuInstance
 
     torque_fmu, attitude_fmu = fmu_dir / "LorentzTorque.fmu", fmu_dir / "RigidBodyAttitude.fmu"
     rows = simulate(
@@ -42,7 +42,7 @@ def session(fmu_dir: Path, steps: int) -> str:
         parameters={"torque": {"Q": 1e-3}},
     )
     refused = 0
-    with FmuUnit(torque_fmu, "torque") as torque, FmuUnit(attitude_fmu, "attitude") as attitude:
+    with FmuInstance(torque_fmu, "torque") as torque, FmuInstance(attitude_fmu, "attitude") as attitude:
         torque.initialize(0.0)
         attitude.initialize(0.0)
         t = 0.0

@@ -278,8 +278,8 @@ UNSAFE_MORE = ["tmp+1", "tmp@1", "tmp,1", "tmp;1", "tmp=1", "tmp'1", "tmp\u00a0n
 
 _STEP_TORQUE = """
     import sys
-    from lorentz_fmu.units import FmuUnit
-    with FmuUnit(sys.argv[1], "torque", None if len(sys.argv) < 3 else sys.argv[2]) as u:
+    from lorentz_fmu.cosim.instance import FmuInstance
+    with FmuInstance(sys.argv[1], "torque", None if len(sys.argv) < 3 else sys.argv[2]) as u:
         u.initialize(0.0)
         assert u.do_step(0.0, 1.0) == 0, u.problems()
         print(*(repr(x) for x in u.get(["MX", "MY", "MZ", "B"])))
@@ -334,9 +334,9 @@ def test_simulate_runs_with_an_unsafe_temp_dir(tmp_path, fmu_dir):
 
 _REFUSE = """
     import sys
-    from lorentz_fmu.units import FmuUnit
+    from lorentz_fmu.cosim.instance import FmuInstance
     try:
-        FmuUnit(sys.argv[1], "torque", sys.argv[2])
+        FmuInstance(sys.argv[1], "torque", sys.argv[2])
     except ValueError as exc:  # ExtractionPathError; the CLI reports a ValueError in one line
         print(type(exc).__name__, exc)
 """

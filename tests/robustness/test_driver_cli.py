@@ -22,9 +22,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from lorentz_fmu import cli, cosim
+from lorentz_fmu import cli
+from lorentz_fmu.cosim import master as cosim_master
 from lorentz_fmu.cosim import CoSimulationError, coupling, simulate
-from lorentz_fmu.units import FmuUnit
+from lorentz_fmu.cosim.instance import FmuInstance
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "examples" / "reference_spinner.toml"
@@ -43,7 +44,7 @@ def inject(monkeypatch, instance: str, function: str, after: int, status: int, r
     Returns the list of units the driver opened."""
     opened = []
 
-    class Faulty(FmuUnit):
+    class Faulty(FmuInstance):
         def __init__(self, *args, **kwargs):
             super().__init__(*args, **kwargs)
             opened.append(self)
@@ -60,7 +61,7 @@ def inject(monkeypatch, instance: str, function: str, after: int, status: int, r
 
             setattr(self, function, wrapped)
 
-    monkeypatch.setattr(cosim, "FmuUnit", Faulty)
+    monkeypatch.setattr(cosim_master, "FmuInstance", Faulty)
     return opened
 
 
@@ -115,7 +116,7 @@ def test_a_unit_in_error_is_not_terminated_and_the_others_are(monkeypatch, units
 def test_an_initialization_failure_names_the_unit_that_failed(monkeypatch, units):
     # The second unit fails in enterInitializationMode without logging anything: the
     # message must name it, not the first unit.
-    class Faulty(FmuUnit):
+    class Faulty(FmuInstance):
         def __init__(self, *a, **k):
             super().__init__(*a, **k)
             if self.instance_name == "torque":
@@ -125,7 +126,7 @@ def test_an_initialization_failure_names_the_unit_that_failed(monkeypatch, units
 
                 self.slave.enterInitializationMode = refuse
 
-    monkeypatch.setattr(cosim, "FmuUnit", Faulty)
+    monkeypatch.setattr(cosim_master, "FmuInstance", Faulty)
     with pytest.raises(CoSimulationError) as exc:
         simulate(units, coupling(), stop=1.0, step=STEP)
     msg = str(exc.value)
@@ -146,7 +147,7 @@ def test_a_unit_that_cannot_be_instantiated_is_named(tmp_path, units, torque_fmu
 
 
 def test_a_failing_state_save_in_the_predictor_corrector_is_a_cosimulation_error(monkeypatch, units):
-    class Faulty(FmuUnit):
+    class Faulty(FmuInstance):
         def __init__(self, *a, **k):
             super().__init__(*a, **k)
             if self.instance_name == "attitude":
@@ -161,7 +162,7 @@ def test_a_failing_state_save_in_the_predictor_corrector_is_a_cosimulation_error
 
                 self.slave.getFMUstate = get_state
 
-    monkeypatch.setattr(cosim, "FmuUnit", Faulty)
+    monkeypatch.setattr(cosim_master, "FmuInstance", Faulty)
     with pytest.raises(CoSimulationError) as exc:
         simulate(units, coupling(), stop=10.0, step=STEP, scheme="predictor-corrector")
     msg = str(exc.value)
@@ -171,7 +172,7 @@ def test_a_failing_state_save_in_the_predictor_corrector_is_a_cosimulation_error
 
 # --- the memory a run needs is checked before it starts ------------------------------------
 def test_a_huge_stop_with_a_tiny_step_is_refused_with_the_row_count(monkeypatch, units):
-    monkeypatch.setattr(cosim, "FmuUnit", None)  # nothing may be instantiated
+    monkeypatch.setattr(cosim_master, "FmuInstance", None)  # nothing may be instantiated
     stop, step = 6000.0, 1e-9
     rows = math.ceil(stop / step) + 1
     started = time.perf_counter()
@@ -514,7 +515,7 @@ def test_sigint_and_sigterm_end_the_run_cleanly_many_times(fmu_dir, tmp_path):
 
 def test_libcosim_refuses_a_run_it_could_not_record(fmu_dir):
     pytest.importorskip("libcosimpy")
-    from lorentz_fmu.engines.libcosim import simulate_libcosim
+    from lorentz_fmu.cosim.engines.libcosim import simulate_libcosim
 
     ssp = fmu_dir / "ChargedSpacecraft.ssp"
     with pytest.raises(ValueError, match=str(math.ceil(6000.0 / 1e-9) + 1)):
@@ -568,10 +569,10 @@ def test_fmu_unit_does_not_terminate_an_instance_that_answered_fatal(monkeypatch
 
     terminated, real = [], FMU2Slave.terminate
     monkeypatch.setattr(FMU2Slave, "terminate", lambda self: (terminated.append(1), real(self))[1])
-    with FmuUnit(torque_fmu, "torque") as u, pytest.raises(FMICallException):
+    with FmuInstance(torque_fmu, "torque") as u, pytest.raises(FMICallException):
         u.initialize(0.0, values={"e": 1.5})  # out of range: fmi2ExitInitializationMode is Fatal
     assert u.worst_status == FATAL and terminated == []
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(0.0)
     assert terminated == [1]  # a healthy instance is terminated
 

@@ -22,7 +22,7 @@ from ..physics.attitude import STATE_NAMES, dcm
 from ..physics.reference import TorqueParameters
 from ..physics.torque_unit import OUTPUTS as TORQUE_UNIT_OUTPUTS
 from ..physics.torque_unit import TorqueUnitModel
-from ..units import FmuUnit
+from ..cosim.instance import FmuInstance
 from .monolithic import ATTITUDE_DEFAULTS, STATE, simulate_monolithic
 
 TORQUE_OUTPUTS = TORQUE_UNIT_OUTPUTS
@@ -113,7 +113,7 @@ def write_cross_check(fmu_dir: str | Path, out: str | Path) -> list[Path]:
         folder = out / "fmus" / "2.0" / "cs" / "linux64" / "lorentz-fmu" / __version__ / model
         folder.mkdir(parents=True, exist_ok=True)
         shutil.copy2(Path(fmu_dir) / f"{model}.fmu", folder / f"{model}.fmu")
-        FmuUnit(folder / f"{model}.fmu", "check").close()  # it loads, before anyone relies on it
+        FmuInstance(folder / f"{model}.fmu", "check").close()  # it loads, before anyone relies on it
         case(folder)
         (folder / "ReadMe.txt").write_text(README.format(model=model, version=__version__, how=HOW[model]))
         folders.append(folder)

@@ -14,7 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..cosim import CoSimulationError, check_result_size
+from ..errors import CoSimulationError
+from ..master import check_result_size
 
 
 def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequence[str]) -> np.ndarray:

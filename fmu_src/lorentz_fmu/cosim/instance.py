@@ -1,20 +1,25 @@
-"""Load and drive one FMI 2.0 co-simulation unit through fmpy, by variable name.
+"""One instance of an FMI 2.0 co-simulation FMU, loaded through fmpy and addressed by
+variable name.
 
-A thin layer over ``fmpy.fmi2.FMU2Slave`` that keeps what the unit logs (pythonfmu
+A thin layer over ``fmpy.fmi2.FMU2Slave`` that keeps what the instance logs (pythonfmu
 forwards log messages only when the importer instantiates with loggingOn, so this always
-does) and reports doStep's status instead of raising, so a master can act on Discard.
-Not bundled into the FMUs' runtime path: it needs fmpy.
+does), reports doStep's status instead of raising, so a master can act on Discard, and
+gives a master everything it needs (initialization, FMU states, raw exchange buffers)
+without reaching into fmpy's ``dll``. Host side only: it needs fmpy.
 """
 
 from __future__ import annotations
 
+import ctypes
 import shutil
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
 from fmpy import read_model_description
+from fmpy.model_description import ScalarVariable
 from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -25,7 +30,7 @@ from fmpy.fmi2 import (
     fmi2True,
 )
 
-from .extraction import unzip_dir_for
+from ..extraction import unzip_dir_for
 
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
@@ -44,15 +49,15 @@ class LogRecord:
         return f"[{STATUS[self.status]}] {self.instance}: {self.message}"
 
 
-class FmuUnit:
-    """One instance of an FMI 2.0 CS unit, addressed by variable name.
+class FmuInstance:
+    """One instance of an FMI 2.0 CS FMU, addressed by variable name.
 
-    >>> with FmuUnit("build/LorentzTorque.fmu", "torque") as u:  # doctest: +SKIP
+    >>> with FmuInstance("build/LorentzTorque.fmu", "torque") as u:  # doctest: +SKIP
     ...     u.set({"Q": 1.0}); u.initialize(0.0)
     ...     u.get(["Mx", "My", "Mz"])
     """
 
-    def __init__(self, path: str | Path, instance_name: str = "unit", unzip_dir: str | Path | None = None):
+    def __init__(self, path: str | Path, instance_name: str = "instance", unzip_dir: str | Path | None = None):
         self.path = Path(path)
         self.instance_name = instance_name
         self.model_description = read_model_description(str(self.path))
@@ -86,8 +91,8 @@ class FmuUnit:
         )
         self.slave.instantiate(callbacks=self._callbacks, loggingOn=True)
         self._instantiated = True
-        # The raw FMI functions (ctypes, argument types set by fmpy), for masters' hot loops:
-        # they return the fmi2Status instead of raising.
+        # The raw FMI functions (ctypes, argument types set by fmpy), for the hot loop of
+        # RealBuffer and do_step_status: they return the fmi2Status instead of raising.
         self.component = self.slave.component
         self.get_real = self.slave.dll.fmi2GetReal
         self.set_real = self.slave.dll.fmi2SetReal
@@ -113,8 +118,8 @@ class FmuUnit:
             raise
 
     # --- variables --------------------------------------------------------------------
-    def variable(self, name: str):
-        """The fmpy ScalarVariable ``name`` (KeyError naming the unit if there is none)."""
+    def variable(self, name: str) -> ScalarVariable:
+        """The fmpy ScalarVariable ``name`` (KeyError naming the instance if there is none)."""
         try:
             return self.variables[name]
         except KeyError:
@@ -187,6 +192,47 @@ class FmuUnit:
             return exc.status
         return OK
 
+    def do_step_status(self, t: float, step: float) -> int:
+        """fmi2DoStep(t, step) through the raw function: the fmi2Status, nothing noted (the
+        master's hot loop; it records a failure itself)."""
+        return self.do_step_raw(self.component, t, step, fmi2True)
+
+    def real_buffer(self, names: Sequence[str], values: ctypes.Array | None = None) -> RealBuffer:
+        """A :class:`RealBuffer` for the Real variables ``names`` (sharing ``values`` if given)."""
+        return RealBuffer(self, names, values)
+
+    # --- initialization -----------------------------------------------------------------
+    def setup_experiment(self, start_time: float, stop_time: float | None = None) -> None:
+        with self._noting():
+            self.slave.setupExperiment(startTime=start_time, stopTime=stop_time)
+
+    def enter_initialization_mode(self) -> None:
+        with self._noting():
+            self.slave.enterInitializationMode()
+
+    def exit_initialization_mode(self) -> None:
+        with self._noting():
+            self.slave.exitInitializationMode()
+
+    # --- FMU states -----------------------------------------------------------------------
+    @property
+    def can_roll_back(self) -> bool:
+        """Whether the FMU declares fmi2GetFMUstate/fmi2SetFMUstate."""
+        return bool(self.model_description.coSimulation.canGetAndSetFMUstate)
+
+    def get_state(self) -> object:
+        """A new FMU state (an opaque fmi2FMUstate) of the instance now; free it with free_state."""
+        with self._noting():
+            return self.slave.getFMUstate()
+
+    def set_state(self, state: object) -> None:
+        with self._noting():
+            self.slave.setFMUstate(state)
+
+    def free_state(self, state: object) -> None:
+        with self._noting():
+            self.slave.freeFMUstate(state)
+
     def problems(self) -> list[LogRecord]:
         """Messages logged with status Warning or worse."""
         return [m for m in self.messages if m.status >= WARNING]
@@ -213,8 +259,35 @@ class FmuUnit:
             shutil.rmtree(self.unzip_dir, ignore_errors=True)
             self._owns_dir = False
 
-    def __enter__(self) -> FmuUnit:
+    def __enter__(self) -> FmuInstance:
         return self
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+class RealBuffer:
+    """Values of some Real variables of one instance in one ctypes array, moved by one raw
+    fmi2GetReal or fmi2SetReal: a master's exchange without per-value Python objects.
+
+    ``read`` and ``write`` return the fmi2Status. Two buffers may share ``values``, so that a
+    connection's values go from the source's getReal to the target's setReal unchanged."""
+
+    __slots__ = ("_component", "_get", "_set", "instance", "n", "names", "values", "view", "vr")
+
+    def __init__(self, instance: FmuInstance, names: Sequence[str], values: ctypes.Array | None = None):
+        n = len(names)
+        self.instance, self.names, self.n = instance, tuple(names), n
+        self.vr = (ctypes.c_uint * n)(*[instance.vr(v) for v in names])
+        self.values = values if values is not None else (ctypes.c_double * n)()
+        self.view = np.frombuffer(self.values, dtype=np.float64)  # the values without a copy
+        # bound now: a wrapper put on the instance before this buffer exists is honoured
+        self._component, self._get, self._set = instance.component, instance.get_real, instance.set_real
+
+    def read(self) -> int:
+        """fmi2GetReal of the variables into ``values``."""
+        return self._get(self._component, self.vr, self.n, self.values)
+
+    def write(self) -> int:
+        """fmi2SetReal of the variables from ``values``."""
+        return self._set(self._component, self.vr, self.n, self.values)
