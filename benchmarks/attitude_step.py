@@ -15,7 +15,7 @@ import statistics
 import tempfile
 import time
 
-from lorentz_fmu.build import Unit, build_unit
+from lorentz_fmu.build import FmuTarget, build_unit
 from lorentz_fmu.cosim.instance import FmuInstance
 
 STATE = ["q1", "q2", "q3", "q4", "wx", "wy", "wz"]
@@ -41,8 +41,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=7, help="interleaved repeats")
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
-        real_fmu = build_unit(Unit("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp)
-        noop_fmu = build_unit(Unit("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp)
+        real_fmu = build_unit(FmuTarget("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp)
+        noop_fmu = build_unit(FmuTarget("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp)
         with FmuInstance(real_fmu, "attitude") as real, FmuInstance(noop_fmu, "noop") as noop:
             real.initialize(0.0)
             noop.initialize(0.0)

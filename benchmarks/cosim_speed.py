@@ -17,7 +17,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from lorentz_fmu.build import Unit, build_unit
+from lorentz_fmu.build import FmuTarget, build_unit
 from lorentz_fmu.cosim import coupling, simulate
 
 H = 0.1  # s
@@ -52,12 +52,12 @@ def main() -> None:
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         real = {
-            "attitude": build_unit(Unit("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp),
-            "torque": build_unit(Unit("fmi.lorentz_torque", "LorentzTorque"), tmp),
+            "attitude": build_unit(FmuTarget("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp),
+            "torque": build_unit(FmuTarget("fmi.lorentz_torque", "LorentzTorque"), tmp),
         }
         noop = {
-            "attitude": build_unit(Unit("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp),
-            "torque": build_unit(Unit("fmi.noop_torque", "NoopLorentzTorque"), tmp),
+            "attitude": build_unit(FmuTarget("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp),
+            "torque": build_unit(FmuTarget("fmi.noop_torque", "NoopLorentzTorque"), tmp),
         }
         real_rates, noop_rates = [], []
         for _ in range(args.repeats):

@@ -19,7 +19,7 @@ import tempfile
 import time
 
 import numpy as np
-from lorentz_fmu.build import Unit, build_unit
+from lorentz_fmu.build import FmuTarget, build_unit
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
 from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
 from lorentz_fmu.verification.monolithic import simulate_monolithic
@@ -45,17 +45,17 @@ def main() -> None:
     ap.add_argument("--plot", help="PNG of error against wall time")
     args = ap.parse_args()
     t = np.array([0.0, args.stop])
-    ref = state_row(simulate_monolithic(t, {"Q": 1.0}), prefix="")
-    free = state_row(simulate_monolithic(t, {"Q": 0.0}), prefix="")
+    ref = state_row(simulate_monolithic(t, {"Q": 1.0}))
+    free = state_row(simulate_monolithic(t, {"Q": 0.0}))
     _, mono_time = timed(lambda: simulate_monolithic(t, {"Q": 1.0}, rtol=1e-10, atol=1e-10))
     with tempfile.TemporaryDirectory() as tmp:
         units = {
-            "attitude": build_unit(Unit("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp),
-            "torque": build_unit(Unit("fmi.lorentz_torque", "LorentzTorque"), tmp),
+            "attitude": build_unit(FmuTarget("fmi.rigid_body_attitude", "RigidBodyAttitude"), tmp),
+            "torque": build_unit(FmuTarget("fmi.lorentz_torque", "LorentzTorque"), tmp),
         }
         noop = {
-            "attitude": build_unit(Unit("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp),
-            "torque": build_unit(Unit("fmi.noop_torque", "NoopLorentzTorque"), tmp),
+            "attitude": build_unit(FmuTarget("fmi.noop_rigid_body", "NoopRigidBodyAttitude"), tmp),
+            "torque": build_unit(FmuTarget("fmi.noop_torque", "NoopLorentzTorque"), tmp),
         }
         n_floor = 20000
         _, floor_time = timed(

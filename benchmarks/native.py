@@ -27,8 +27,8 @@ import time
 import numpy as np
 from lorentz_fmu.build import build_all
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.native_build import build_native, build_noop
 from lorentz_fmu.cosim.instance import OK, FmuInstance
+from lorentz_fmu.native_build import build_native, build_noop
 from lorentz_fmu.verification.accuracy import state_row, torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
@@ -70,8 +70,8 @@ def main() -> None:
     ap.add_argument("--no-python", action="store_true", help="skip the pythonfmu pair")
     args = ap.parse_args()
     t = np.array([0.0, args.stop])
-    ref = state_row(simulate_monolithic(t, {"Q": 1.0}), prefix="")
-    free = state_row(simulate_monolithic(t, {"Q": 0.0}), prefix="")
+    ref = state_row(simulate_monolithic(t, {"Q": 1.0}))
+    free = state_row(simulate_monolithic(t, {"Q": 0.0}))
     _, mono = timed(lambda: simulate_monolithic(t, {"Q": 1.0}, rtol=1e-10, atol=1e-10))
     rows = [("monolithic scipy DOP853, rtol 1e-10", "", mono, 1.0)]
     with tempfile.TemporaryDirectory() as tmp:

@@ -42,8 +42,8 @@ def convergence_study(
     t = np.array([0.0, stop])
     mono = simulate_monolithic(t, {"Q": charge})
     free = simulate_monolithic(t, {"Q": 0.0})
-    ref_end = np.array([mono[n][-1] for n in STATE])
-    free_end = np.array([free[n][-1] for n in STATE])
+    ref_end = np.array([mono[f"attitude.{n}"][-1] for n in STATE])
+    free_end = np.array([free[f"attitude.{n}"][-1] for n in STATE])
     study = {}
     for frame in frames:
         errors = []

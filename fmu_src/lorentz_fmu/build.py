@@ -44,7 +44,7 @@ DEFAULT_OUT = Path("build")
 
 
 @dataclass(frozen=True)
-class Unit:
+class FmuTarget:
     """One FMU: its slave module (relative to this package) and class (= modelIdentifier)."""
 
     module: str
@@ -52,11 +52,11 @@ class Unit:
 
 
 # Every unit of the project; `lorentz-fmu build` builds them all.
-UNITS: tuple[Unit, ...] = (
-    Unit("fmi.lorentz_torque", "LorentzTorque"),
-    Unit("fmi.rigid_body_attitude", "RigidBodyAttitude"),
+FMU_TARGETS: tuple[FmuTarget, ...] = (
+    FmuTarget("fmi.lorentz_torque", "LorentzTorque"),
+    FmuTarget("fmi.rigid_body_attitude", "RigidBodyAttitude"),
 )
-MODEL_IDENTIFIERS_BUILT = tuple(u.model_identifier for u in UNITS)
+MODEL_IDENTIFIERS_BUILT = tuple(u.model_identifier for u in FMU_TARGETS)
 SSP_NAME = "ChargedSpacecraft.ssp"  # = f"{ssp.SYSTEM}.ssp"; ssp imports numpy, this module does not
 WORK_PREFIX = ".lorentz-fmu-build-"  # private work folders inside the output folder
 
@@ -355,7 +355,7 @@ def _write_completed(raw: Path, dst: Path, text: str) -> None:
             out.writestr(item.filename, data)
 
 
-def build_unit(unit: Unit, out_dir: Path | str = DEFAULT_OUT) -> Path:
+def build_unit(unit: FmuTarget, out_dir: Path | str = DEFAULT_OUT) -> Path:
     """Build one FMU into out_dir; returns its path (out_dir/<modelIdentifier>.fmu).
 
     Atomic: the FMU at that path is the previous one until the new one is complete and
@@ -373,7 +373,7 @@ def build_unit(unit: Unit, out_dir: Path | str = DEFAULT_OUT) -> Path:
     return final
 
 
-def _build_unit_in(unit: Unit, work: Path, digest: str) -> Path:
+def _build_unit_in(unit: FmuTarget, work: Path, digest: str) -> Path:
     """Build unit into the private folder work; returns the completed FMU there."""
     from pythonfmu.builder import FmuBuilder
 
@@ -421,17 +421,17 @@ def _build_unit_in(unit: Unit, work: Path, digest: str) -> Path:
 
 
 def build_all(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
-    """Build every unit in UNITS into out_dir, and the SSP package of the coupled system.
+    """Build every unit in FMU_TARGETS into out_dir, and the SSP package of the coupled system.
 
     If another process was building into out_dir, waits for it and keeps its result when
     that is current (returns the same paths without building again).
     """
     out_dir = Path(out_dir)
-    paths = [out_dir / f"{u.model_identifier}.fmu" for u in UNITS] + [out_dir / SSP_NAME]
+    paths = [out_dir / f"{u.model_identifier}.fmu" for u in FMU_TARGETS] + [out_dir / SSP_NAME]
     with build_lock(out_dir) as waited:
         if waited and not why_not_built(out_dir):
             return paths
-        for u in UNITS:
+        for u in FMU_TARGETS:
             build_unit(u, out_dir)
         _build_ssp(out_dir)
     return paths
@@ -534,7 +534,7 @@ def why_not_built(out_dir: Path | str = DEFAULT_OUT, digest: str | None = None) 
     """None if every unit and the SSP package in out_dir are current; otherwise the first reason."""
     digest = digest or source_digest()
     out_dir = Path(out_dir)
-    for u in UNITS:
+    for u in FMU_TARGETS:
         problem = why_not_current(out_dir / f"{u.model_identifier}.fmu", digest)
         if problem:
             return problem

@@ -121,19 +121,13 @@ def _check_plot_format(path: Path) -> None:
 
 
 def _cmd_simulate(args: argparse.Namespace) -> int:
-    from . import scenario as scn
+    from .api import open_scenario
 
     sc = None
     try:
-        if Path(args.scenario).suffix.lower() == ".ssp":
-            from .ssp import load_ssp
-
-            overrides = dict(_split_ssv(text) for text in args.ssv)
-            sc = load_ssp(args.scenario, overrides)  # its FMUs in a folder that goes with it
-        elif args.ssv:
-            raise scn.ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
-        else:
-            sc = scn.load(args.scenario, build_dir=args.build_dir)
+        overrides = dict(_split_ssv(text) for text in args.ssv)
+        # an .ssp's FMUs are in a folder that goes with the scenario
+        sc = open_scenario(args.scenario, build_dir=args.build_dir, ssv=overrides)
         _STOPS.check()
         return _simulate(args, sc)
     finally:
@@ -145,16 +139,15 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     from fmpy.util import write_csv
 
     from . import scenario as scn
-    from .build import ensure_built
-    from .cosim import CoSimulationError, InterruptedRunError, SignalLatch, simulate
+    from .api import prepare_scenario, simulate_scenario
+    from .cosim import CoSimulationError, InterruptedRunError, SignalLatch
     from .plot import plot_columns, plot_coupled
 
     scn.apply_overrides(sc, args.stop, args.step, args.set)
     if args.scheme:
         sc.scheme = args.scheme
-    build_dir = Path(args.build_dir).resolve()
     # The units this project builds come from its present sources: missing or stale, rebuild.
-    if any(Path(p).resolve().parent == build_dir for p in sc.units.values()) and ensure_built(build_dir):
+    if prepare_scenario(sc, build_dir=args.build_dir):
         print(f"built the units into {args.build_dir}/ from the installed sources", file=sys.stderr)
     _STOPS.check()
     kinds = {n: Path(p).stem for n, p in sc.units.items()}
@@ -181,7 +174,7 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     # at the next step boundary and what it has is written.
     with SignalLatch((signal.SIGINT, signal.SIGTERM)) as latch:
         try:
-            result = simulate(progress=progress, interrupt=latch, **sc.run_kwargs())
+            result = simulate_scenario(sc, progress=progress, interrupt=latch)
         except CoSimulationError as exc:
             progress.close()
             write_csv(str(out), exc.result)

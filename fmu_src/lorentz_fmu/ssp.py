@@ -19,7 +19,7 @@ from pathlib import Path
 
 from .cosim import Connection, coupling
 from .fmi import lorentz_torque, rigid_body_attitude
-from .fmi.variables import UNITS, Var
+from .fmi.variables import BASE_UNITS, Var
 from .scenario import Scenario, ScenarioError
 
 SSD = "http://ssp-standard.org/SSP1/SystemStructureDescription"
@@ -66,7 +66,7 @@ def parameter_set(
     units = ET.SubElement(root, _q(SSV, "Units"))
     for unit in sorted(used):
         u = ET.SubElement(units, _q(SSC, "Unit"), name=unit)
-        ET.SubElement(u, _q(SSC, "BaseUnit"), {k: str(e) for k, e in UNITS[unit].items()})
+        ET.SubElement(u, _q(SSC, "BaseUnit"), {k: str(e) for k, e in BASE_UNITS[unit].items()})
     return root
 
 
@@ -116,7 +116,7 @@ def system_structure(
     units = ET.SubElement(root, _q(SSD, "Units"))
     for unit in used:
         u = ET.SubElement(units, _q(SSC, "Unit"), name=unit)
-        ET.SubElement(u, _q(SSC, "BaseUnit"), {k: str(e) for k, e in UNITS[unit].items()})
+        ET.SubElement(u, _q(SSC, "BaseUnit"), {k: str(e) for k, e in BASE_UNITS[unit].items()})
     exp = ET.SubElement(root, _q(SSD, "DefaultExperiment"), startTime="0.0", stopTime=_num(stop))
     ann = ET.SubElement(
         ET.SubElement(exp, _q(SSD, "Annotations")), _q(SSC, "Annotation"), type="com.opensimulationplatform"

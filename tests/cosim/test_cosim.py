@@ -117,8 +117,8 @@ def test_driver_rejects_bad_arguments_with_a_message(units, kwargs, text):
 def test_jacobi_converges_to_the_same_solution(units):
     common = {"stop": 60.0, "parameters": {"torque": {"Q": 1.0}}, "outputs": STATE_COLS}
     t = np.array([0.0, 60.0])
-    ref = state_row(simulate_monolithic(t, {"Q": 1.0}), prefix="")
-    free = state_row(simulate_monolithic(t, {"Q": 0.0}), prefix="")
+    ref = state_row(simulate_monolithic(t, {"Q": 1.0}))
+    free = state_row(simulate_monolithic(t, {"Q": 0.0}))
     errors = [
         torque_effect_error(
             state_row(simulate(units, coupling(), step=h, algorithm="jacobi", **common)), ref, free
@@ -151,7 +151,7 @@ def test_report_torque_does_no_work_when_the_earth_does_not_turn(units, stop):
     params = {"Q": 1.0, "torque_model": 1, "omega_earth": 0.0}
     t = np.linspace(0.0, stop, 7)
     mono = simulate_monolithic(t, params)
-    w = np.column_stack([mono[n] for n in STATE[4:]])
+    w = np.column_stack([mono[f"attitude.{n}"] for n in STATE[4:]])
     inertia = np.array([8.5, 9.1, 12.4])
     T = 0.5 * (inertia * w**2).sum(axis=1)
     assert np.abs(T / T[0] - 1).max() < MONOLITHIC_ENERGY_TOL

@@ -20,7 +20,7 @@ def units(torque_fmu, attitude_fmu):
 @functools.cache
 def reference(stop: float) -> np.ndarray:
     """The monolithic state at ``stop`` (cached: several tests share it)."""
-    return state_row(simulate_monolithic(np.array([0.0, stop]), {"Q": 1.0}), prefix="")
+    return state_row(simulate_monolithic(np.array([0.0, stop]), {"Q": 1.0}))
 
 
 def errors(units, scheme, frame, steps, stop):

@@ -10,8 +10,8 @@ import pytest
 from fmpy import read_model_description, simulate_fmu
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from lorentz_fmu.physics import reference as ref
 from lorentz_fmu.cosim.instance import DISCARD, FATAL, OK, WARNING, FmuInstance
+from lorentz_fmu.physics import reference as ref
 from torque_oracle import INPUTS, OUTPUTS, expected_outputs, max_group_error
 
 PLUMBING_REL_TOL = 1e-12  # the FMU and the oracle run the same physics: only plumbing can differ

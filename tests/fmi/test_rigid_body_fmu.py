@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
-from lorentz_fmu.physics import reference as ref
 from lorentz_fmu.cosim.instance import DISCARD, FATAL, OK, FmuInstance
+from lorentz_fmu.physics import reference as ref
 from scipy.integrate import solve_ivp
 from scipy.special import ellipj, ellipkinc
 

@@ -90,13 +90,15 @@ def test_libcosim_agrees_with_our_jacobi_and_both_engines_converge(libcosim, fmu
     t = np.array([0.0, stop])
     ref = simulate_monolithic(t, {"Q": 1.0})
     free = simulate_monolithic(t, {"Q": 0.0})
-    M = np.array([ref[n][-1] for n in STATE])
-    effect = np.abs(M - np.array([free[n][-1] for n in STATE])).max()
+    M = np.array([ref[f"attitude.{n}"][-1] for n in STATE])
+    effect = np.abs(M - np.array([free[f"attitude.{n}"][-1] for n in STATE])).max()
     err_lc, err_gs, gap = [], [], []
     for lc, ours in final_states(fmu_dir, tmp_path, stop, steps):
         # libcosim steps Jacobi-style: it must reproduce our Jacobi master step by step
-        jac = np.column_stack([ours["jacobi"][c][1:] for c in COLS])
-        assert np.allclose(lc["time"], ours["jacobi"]["time"][1:], rtol=0, atol=1e-9)
+        # one result convention: both start with a row at t = 0, the initialized values
+        jac = np.column_stack([ours["jacobi"][c] for c in COLS])
+        assert lc["time"][0] == 0.0 and len(lc) == len(ours["jacobi"])
+        assert np.allclose(lc["time"], ours["jacobi"]["time"], rtol=0, atol=1e-9)
         assert np.abs(np.column_stack([lc[c] for c in COLS]) - jac).max() < ENGINE_AGREEMENT_TOL
         L = np.array([lc[c][-1] for c in COLS])
         G = np.array([ours["gauss-seidel"][c][-1] for c in COLS])

@@ -8,9 +8,9 @@ import sys
 
 import numpy as np
 import pytest
+from lorentz_fmu.cosim.instance import OK, FmuInstance
 from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.fmi import rigid_body_attitude as rba
-from lorentz_fmu.cosim.instance import OK, FmuInstance
 
 AGREEMENT_REL_TOL = 1e-12  # 1, of each output's largest magnitude over the run
 TORQUE_OUTPUTS = [v.name for v in lt.VARIABLES if v.causality == "output"]

@@ -4,8 +4,8 @@ ChargedSpacecraft against the monolithic scipy reference and the torque unit."""
 import numpy as np
 import pytest
 from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
-from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.cosim.instance import OK, FmuInstance
+from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.verification.accuracy import torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 
@@ -57,13 +57,13 @@ def test_charged_spacecraft_matches_the_monolithic_reference(model, native_space
     stop = 300.0
     t, rows = run_spacecraft(native_spacecraft, stop, 10.0, params)
     mono = simulate_monolithic(t, params)
-    ref = np.column_stack([mono[n] for n in STATE])
+    ref = np.column_stack([mono[f"attitude.{n}"] for n in STATE])
     got = rows[:, :7]
     wz = abs(ref[0, 6])
     assert np.abs(got[:, :4] - ref[:, :4]).max() <= PHASE_REL_TOL * wz * stop
     assert np.abs(got[:, 4:] - ref[:, 4:]).max() <= RATE_REL_TOL * np.abs(ref[:, 4:]).max()
     free = simulate_monolithic(t[[0, -1]], {**params, "Q": 0.0})
-    free_row = np.array([free[n][-1] for n in STATE])
+    free_row = np.array([free[f"attitude.{n}"][-1] for n in STATE])
     assert torque_effect_error(got[-1], ref[-1], free_row) <= EFFECT_TOL
 
 

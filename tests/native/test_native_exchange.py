@@ -34,8 +34,9 @@ def test_libcosim_runs_the_ssp_package_with_native_units(native_dir, tmp_path):
         algorithm="jacobi",
         scheme="hold",  # libcosim holds its inputs over a step
     )
-    assert np.allclose(lc["time"], ours["time"][1:], rtol=0, atol=1e-9)
-    diff = np.column_stack([lc[c] for c in COLS]) - np.column_stack([ours[c][1:] for c in COLS])
+    assert lc["time"][0] == 0.0 and len(lc) == len(ours)  # a start row, like the driver's
+    assert np.allclose(lc["time"], ours["time"], rtol=0, atol=1e-9)
+    diff = np.column_stack([lc[c] for c in COLS]) - np.column_stack([ours[c] for c in COLS])
     assert np.abs(diff).max() < ENGINE_AGREEMENT_TOL
 
 

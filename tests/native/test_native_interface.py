@@ -11,10 +11,10 @@ import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, FmuInstance
 from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.fmi import rigid_body_attitude as rba
 from lorentz_fmu.native_build import CS_VARIABLES
-from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, FmuInstance
 
 PAIRS = [
     ("LorentzTorque", "torque_fmu", "native_torque"),

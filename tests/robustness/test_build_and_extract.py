@@ -79,7 +79,7 @@ def test_currency_check_rejects_pythonfmus_raw_model_description(built, tmp_path
     with monkeypatch.context() as m:
         m.setattr(model_description, "complete", lambda xml, *args, **kwargs: xml)
         m.setattr(build, "why_not_current", lambda *args: None, raising=False)  # the build's own check
-        raw = build.build_unit(build.UNITS[0], tmp_path / "raw")
+        raw = build.build_unit(build.FMU_TARGETS[0], tmp_path / "raw")
     with zipfile.ZipFile(raw) as z:
         assert b"UnitDefinitions" not in z.read("modelDescription.xml")
     shutil.copy(raw, built / "LorentzTorque.fmu")
@@ -126,7 +126,7 @@ def test_currency_check_rejects_an_ssp_embedding_other_fmus(built):
     # The FMUs were rebuilt after the SSP was written (an interrupted `build`): the SSP's
     # embedded FMUs, though sound, are not the ones beside it.
     before = (built / "ChargedSpacecraft.ssp").read_bytes()
-    build.build_unit(build.UNITS[1], built)
+    build.build_unit(build.FMU_TARGETS[1], built)
     assert (built / "ChargedSpacecraft.ssp").read_bytes() == before
     assert build.ensure_built(built) is True
     assert_sound(built)
@@ -363,7 +363,7 @@ def test_fmu_unit_refuses_resources_without_the_loader_file(tmp_path, torque_fmu
 def test_fmu_unit_refuses_another_builds_folder(tmp_path, torque_fmu):
     # Another build of the same unit (an older extraction, say) has the same binary name,
     # so fmpy loads it, and pythonfmu checks no GUID: it would run that build's physics.
-    other = build.build_unit(build.UNITS[0], tmp_path / "other")
+    other = build.build_unit(build.FMU_TARGETS[0], tmp_path / "other")
     target = tmp_path / "other-torque"
     zipfile.ZipFile(other).extractall(target)
     proc = run_child(_REFUSE, str(torque_fmu), str(target))

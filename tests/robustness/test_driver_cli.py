@@ -22,9 +22,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 from fmpy.fmi1 import FMICallException
-from lorentz_fmu import cli
-from lorentz_fmu.cosim import master as cosim_master
+from lorentz_fmu import api, cli
 from lorentz_fmu.cosim import CoSimulationError, coupling, simulate
+from lorentz_fmu.cosim import master as cosim_master
 from lorentz_fmu.cosim.instance import FmuInstance
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -202,14 +202,15 @@ def one_error(err: str) -> str:
 
 @pytest.fixture
 def no_run(monkeypatch):
-    """cosim.simulate replaced by a recorder: the tests see whether a run was started."""
+    """api.simulate_scenario (what the CLI runs) replaced by a recorder: the tests see
+    whether a run was started."""
     started = []
 
-    def fake(**kwargs):
+    def fake(sc, **kwargs):
         started.append(kwargs)
         raise AssertionError("the run started")
 
-    monkeypatch.setattr(cosim, "simulate", fake)
+    monkeypatch.setattr(api, "simulate_scenario", fake)
     return started
 
 

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import read_model_description
-from fmpy.model_description import ScalarVariable
 from fmpy.fmi1 import FMICallException, calloc, free
 from fmpy.fmi2 import (
     FMU2Slave,
@@ -29,6 +28,7 @@ from fmpy.fmi2 import (
     fmi2CallbackLoggerTYPE,
     fmi2True,
 )
+from fmpy.model_description import ScalarVariable
 
 from ..extraction import unzip_dir_for
 
@@ -57,7 +57,9 @@ class FmuInstance:
     ...     u.get(["Mx", "My", "Mz"])
     """
 
-    def __init__(self, path: str | Path, instance_name: str = "instance", unzip_dir: str | Path | None = None):
+    def __init__(
+        self, path: str | Path, instance_name: str = "instance", unzip_dir: str | Path | None = None
+    ):
         self.path = Path(path)
         self.instance_name = instance_name
         self.model_description = read_model_description(str(self.path))
@@ -183,10 +185,10 @@ class FmuInstance:
             self.slave.enterInitializationMode()
             self.slave.exitInitializationMode()
 
-    def do_step(self, t: float, h: float) -> int:
-        """fmi2DoStep(t, h); returns the fmi2Status (Discard and Error do not raise)."""
+    def do_step(self, t: float, step: float) -> int:
+        """fmi2DoStep(t, step); returns the fmi2Status (Discard and Error do not raise)."""
         try:
-            self.slave.doStep(t, h, noSetFMUStatePriorToCurrentPoint=fmi2True)
+            self.slave.doStep(t, step, noSetFMUStatePriorToCurrentPoint=fmi2True)
         except FMICallException as exc:
             self.worst_status = max(self.worst_status, exc.status)
             return exc.status

@@ -167,12 +167,15 @@ class Master:
         if not (math.isfinite(start) and math.isfinite(stop) and stop > start):
             raise ValueError(f"stop = {stop!r} s must be finite and after start = {start!r} s")
         if start + step == start:
-            raise ValueError(f"step = {step!r} s is below the resolution of the time near start = {start!r} s")
+            raise ValueError(
+                f"step = {step!r} s is below the resolution of the time near start = {start!r} s"
+            )
         self.parameters: Parameters = parameters or {}
         for name in self.parameters:
             if name not in units:
                 raise ValueError(f"parameters given for unknown unit {name!r} (units: {sorted(units)})")
-        self.outputs = list(outputs) if outputs is not None else list(dict.fromkeys(c.source for c in connections))
+        sources = dict.fromkeys(c.source for c in connections)
+        self.outputs = list(outputs) if outputs is not None else list(sources)
         for ref in self.outputs:
             if self.outputs.count(ref) > 1:
                 raise ValueError(f"output {ref} is listed twice")
@@ -311,9 +314,9 @@ class Master:
                 for k in range(n_steps):
                     self.time = t = start + k * step
                     last = k == n_steps - 1
-                    h = min(step, self.stop - t) if last else step
-                    advance(self, t, h)
-                    self.record(t + h if last else start + (k + 1) * step)
+                    this_step = min(step, self.stop - t) if last else step  # the last ends at stop
+                    advance(self, t, this_step)
+                    self.record(t + this_step if last else start + (k + 1) * step)
                     if self.progress is not None:
                         self.progress(k + 1, n_steps)
                     if latch.signum:
@@ -322,7 +325,10 @@ class Master:
                 i, status = exc.instance, status_name(exc.status)
                 what = f"{i.instance_name} ({i.path.name})"
                 if phase == "initialization":
-                    message = f"{what} failed in initialization at t = {self.time!r} s: {exc.function} returned {status}"
+                    message = (
+                        f"{what} failed in initialization at t = {self.time!r} s: "
+                        f"{exc.function} returned {status}"
+                    )
                 else:
                     message = f"{what} returned {status} from {exc.function} at t = {self.time!r} s"
                 raise CoSimulationError(f"{message}: {reason(i)}", self.result()) from None

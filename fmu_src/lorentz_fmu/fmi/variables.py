@@ -12,7 +12,7 @@ from dataclasses import dataclass
 DEG_PER_RAD = 180.0 / math.pi
 
 # unit name -> exponents of the SI base units (FMI 2.0 BaseUnit, kg m s A K mol cd rad)
-UNITS: dict[str, dict[str, int]] = {
+BASE_UNITS: dict[str, dict[str, int]] = {
     "1": {},
     "s": {"s": 1},
     "m": {"m": 1},
@@ -44,7 +44,7 @@ class Var:
 
     name: str
     causality: str  # "parameter", "input", "output" or "local"
-    unit: str  # a key of UNITS; "" for Integer variables
+    unit: str  # a key of BASE_UNITS; "" for Integer variables
     description: str
     start: float | int | None = None
     type: str = "Real"  # "Real" or "Integer"

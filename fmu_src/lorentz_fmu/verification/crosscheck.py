@@ -18,11 +18,11 @@ import numpy as np
 from fmpy import read_model_description
 
 from .. import __version__
+from ..cosim.instance import FmuInstance
 from ..physics.attitude import STATE_NAMES, dcm
 from ..physics.reference import TorqueParameters
 from ..physics.torque_unit import OUTPUTS as TORQUE_UNIT_OUTPUTS
 from ..physics.torque_unit import TorqueUnitModel
-from ..cosim.instance import FmuInstance
 from .monolithic import ATTITUDE_DEFAULTS, STATE, simulate_monolithic
 
 TORQUE_OUTPUTS = TORQUE_UNIT_OUTPUTS
@@ -81,8 +81,8 @@ def _attitude_case(folder: Path, step: float = 0.5, stop: float = 100.0) -> None
     )
     ref = simulate_monolithic(t, torque=lambda tk, q, w: tuple(np.array(dcm(q)) @ M_N))
     inertia = np.array([ATTITUDE_DEFAULTS[n] for n in ("Ix", "Iy", "Iz")])
-    q = np.column_stack([ref[n] for n in STATE[:4]])
-    w = np.column_stack([ref[n] for n in STATE[4:]])
+    q = np.column_stack([ref[f"attitude.{n}"] for n in STATE[:4]])
+    w = np.column_stack([ref[f"attitude.{n}"] for n in STATE[4:]])
     H = np.array([np.array(dcm(tuple(qk))).T @ (inertia * wk) for qk, wk in zip(q, w, strict=True)])
     T = 0.5 * (inertia * w**2).sum(axis=1)
     _write_csv(

@@ -34,8 +34,11 @@ def simulate_monolithic(
     rtol: float = 1e-12,
     atol: float = 1e-12,
     torque=None,
+    instance: str = "attitude",
 ) -> np.ndarray:
-    """Structured array (time [s], q1..q4 [1], wx, wy, wz [rad/s]) at ``t_eval``.
+    """Structured array (time [s], q1..q4 [1], wx, wy, wz [rad/s]) at ``t_eval``, the
+    driver's result convention: the state columns named ``<instance>.q1`` ... as the
+    attitude FMU's outputs are in a co-simulation result, a row at the start time.
 
     Parameters use the FMUs' names and defaults (the reference scenario's records in
     ``physics.reference``); the start time
@@ -55,8 +58,9 @@ def simulate_monolithic(
     sol = solve_ivp(rhs, (t_eval[0], t_eval[-1]), y0, method="DOP853", rtol=rtol, atol=atol, t_eval=t_eval)
     if not sol.success:
         raise RuntimeError(f"monolithic reference failed: {sol.message}")
-    out = np.zeros(len(t_eval), dtype=[("time", float)] + [(n, float) for n in STATE])
+    columns = [f"{instance}.{n}" for n in STATE]
+    out = np.zeros(len(t_eval), dtype=[("time", float)] + [(c, float) for c in columns])
     out["time"] = sol.t
-    for i, name in enumerate(STATE):
-        out[name] = sol.y[i]
+    for i, column in enumerate(columns):
+        out[column] = sol.y[i]
     return out

@@ -19,10 +19,12 @@ from ..master import check_result_size
 
 
 def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequence[str]) -> np.ndarray:
-    """Structured array (time [s], then the "component.variable" outputs) after each step,
-    at t = step, 2 step, ..., stop (libcosim initializes inside its first step).
+    """Structured array (time [s], then the "component.variable" outputs), the driver's
+    convention: a row at t = 0 (the values after libcosim's initialization) and one after
+    each step, at t = step, 2 step, ..., stop.
 
     A step libcosim refuses raises :class:`lorentz_fmu.cosim.CoSimulationError` with the rows so far."""
+    from libcosimpy.CosimEnums import CosimVariableType
     from libcosimpy.CosimExecution import CosimExecution
     from libcosimpy.CosimLogging import CosimLogLevel, log_output_level
     from libcosimpy.CosimObserver import CosimObserver
@@ -39,6 +41,10 @@ def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequen
     execution = CosimExecution.from_ssp_file(str(ssp), step_size=step_ns)
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
+    # libcosim initializes inside its first step, after which the last-value observer holds
+    # the values at t = step; a time-series observer keeps the initialized ones (step 0).
+    initial = CosimObserver.create_time_series()
+    execution.add_observer(initial)
     index = {info.name.decode(): info.index for info in execution.slave_infos()}
     columns: list[tuple[str, int, int]] = []
     for ref in outputs:
@@ -49,12 +55,30 @@ def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequen
         if not found:
             raise ValueError(f"output {ref}: component {unit!r} has no variable {var!r}")
         columns.append((ref, index[unit], found[0]))
+    real = CosimVariableType.REAL
+    for _, slave, vr in columns:
+        initial.start_time_series(slave, vr, real)
     n = round(stop / step)
-    data = np.zeros(n, dtype=[("time", float)] + [(o, float) for o in outputs])
-    for k in range(n):
+    data = np.zeros(n + 1, dtype=[("time", float)] + [(o, float) for o in outputs])
+    for k in range(1, n + 1):
         if not execution.step():
-            raise CoSimulationError(f"libcosim stopped at t = {k * step!r} s", data[:k].copy())
+            recorded = k if k > 1 else 0  # a refused first step is a failed initialization: no row
+            raise CoSimulationError(f"libcosim stopped at t = {(k - 1) * step!r} s", data[:recorded].copy())
+        if k == 1:
+            for name, slave, vr in columns:
+                data[name][0] = _initial_value(initial, slave, vr)
+                initial.stop_time_series(slave, vr, real)
         data["time"][k] = execution.status().current_time * 1e-9
         for name, slave, vr in columns:
             data[name][k] = observer.last_real_values(slave, [vr])[0]
     return data
+
+
+def _initial_value(observer, slave: int, vr: int) -> float:
+    """The value the time-series observer recorded at step 0 (t = 0)."""
+    # libcosimpy trims its sample lists at the first step number 0, so ask for two samples
+    # from step 0: what comes back is step 0's alone.
+    times, steps, values = observer.time_series_real_samples(slave, vr, from_step=0, sample_count=2)
+    if not values or steps[0] != 0 or times[0] != 0:
+        raise RuntimeError(f"libcosim recorded no initial value of slave {slave}, variable {vr}")
+    return float(values[0])

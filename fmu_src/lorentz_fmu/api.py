@@ -1,0 +1,200 @@
+"""The public entry point: run connected FMUs, or a scenario file, from Python.
+
+    from lorentz_fmu.api import coupling, simulate
+    units = {"attitude": "build/RigidBodyAttitude.fmu", "torque": "build/LorentzTorque.fmu"}
+    result = simulate(units, coupling(), stop_time=300.0, step_size=0.1,
+                      start_values={"torque.Q": 1.0}, output=["attitude.wz", "torque.MX"])
+
+    from lorentz_fmu.api import run_scenario
+    result = run_scenario("examples/reference_spinner.toml", stop_time=60.0)
+
+Keywords are fmpy's (``start_time``, ``stop_time``, ``step_size``, ``start_values``,
+``output``), with the names of every FMU variable written ``instance.variable``, as in the
+result's columns and the command line's ``--set``. Every result is a structured numpy array:
+``time`` [s] first, a row at the start time and one per communication step, then the
+``instance.variable`` columns (what ``fmpy.util.write_csv`` and ``plot_result`` take).
+
+Host side only (fmpy, numpy): the FMUs never import it.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+
+import numpy as np
+
+from .cosim import (
+    ALGORITHMS,
+    FRAMES,
+    SCHEMES,
+    STATE_OUTPUTS,
+    Connection,
+    CoSimulationError,
+    InterruptedRunError,
+    SignalLatch,
+    coupling,
+)
+from .cosim import simulate as _simulate
+from .scenario import Scenario, ScenarioError, apply_overrides, validate
+
+__all__ = [
+    "ALGORITHMS",
+    "FRAMES",
+    "SCHEMES",
+    "STATE_OUTPUTS",
+    "CoSimulationError",
+    "Connection",
+    "InterruptedRunError",
+    "Scenario",
+    "ScenarioError",
+    "SignalLatch",
+    "coupling",
+    "open_scenario",
+    "prepare_scenario",
+    "run_scenario",
+    "simulate",
+    "simulate_scenario",
+]
+
+StartValues = Mapping[str, float | int | bool]
+Progress = Callable[[int, int], None]
+PROJECT_MODELS = ("LorentzTorque", "RigidBodyAttitude")  # the FMUs `lorentz-fmu build` writes
+
+
+def split_start_values(
+    start_values: StartValues | None, instances: Sequence[str]
+) -> dict[str, dict[str, float | int | bool]]:
+    """{"torque.Q": 1.0} -> {"torque": {"Q": 1.0}}; ValueError naming a key that is not
+    ``instance.variable`` or names no instance of ``instances``."""
+    nested: dict[str, dict[str, float | int | bool]] = {}
+    for key, value in (start_values or {}).items():
+        name, dot, var = str(key).partition(".")
+        if not dot or not name or not var:
+            raise ValueError(f"start_values key {key!r} is not of the form instance.variable")
+        if name not in instances:
+            raise ValueError(
+                f"start_values key {key!r}: unknown instance {name!r} (instances: {', '.join(instances)})"
+            )
+        nested.setdefault(name, {})[var] = value
+    return nested
+
+
+def simulate(
+    units: Mapping[str, str | Path],
+    connections: Sequence[Connection] | None = None,
+    *,
+    start_time: float = 0.0,
+    stop_time: float,
+    step_size: float,
+    start_values: StartValues | None = None,
+    output: Sequence[str] | None = None,
+    algorithm: str = "gauss-seidel",
+    scheme: str = "auto",
+    interrupt: SignalLatch | None = None,
+    progress: Progress | None = None,
+) -> np.ndarray:
+    """The result array of a fixed-step run from ``start_time`` to ``stop_time`` [s].
+
+    ``units``: instance name -> FMU file, in Gauss-Seidel order. ``connections``: default
+    :func:`coupling()`, the LorentzTorque-RigidBodyAttitude pair as instances "torque" and
+    "attitude" with the torque in the equatorial frame. ``start_values``: parameters as
+    ``{"torque.Q": 1.0}``. ``output``: the "instance.variable" columns (default: every
+    connected output). ``algorithm``: one of ``ALGORITHMS``; ``scheme``: one of ``SCHEMES``
+    or "auto". ``interrupt``: a :class:`SignalLatch` that ends the run at a step boundary
+    (:class:`InterruptedRunError`); ``progress(k, n)`` is called after step k of n.
+
+    A failing FMU raises :class:`CoSimulationError` (its ``result`` holds the rows so far).
+    """
+    return _simulate(
+        units,
+        coupling() if connections is None else connections,
+        stop=stop_time,
+        step=step_size,
+        parameters=split_start_values(start_values, list(units)),
+        outputs=output,
+        start=start_time,
+        algorithm=algorithm,
+        scheme=scheme,
+        progress=progress,
+        interrupt=interrupt,
+    )
+
+
+def open_scenario(
+    path: str | Path, *, build_dir: str | Path = "build", ssv: Mapping[str, str | Path] | None = None
+) -> Scenario:
+    """A scenario read from a TOML file or an .ssp package (``ssv``: component -> .ssv file
+    replacing its parameters; .ssp only). An .ssp's FMUs are extracted into a folder that
+    lives as long as the scenario (``scenario.resources.cleanup()`` removes it at once)."""
+    from . import scenario
+
+    if Path(path).suffix.lower() == ".ssp":
+        from .ssp import load_ssp
+
+        return load_ssp(path, ssv)
+    if ssv:
+        raise ScenarioError("--ssv applies to an .ssp package, not to a TOML scenario")
+    return scenario.load(path, build_dir=build_dir)
+
+
+def prepare_scenario(sc: Scenario, *, build_dir: str | Path = "build", native: bool = False) -> bool:
+    """Make the scenario's project FMUs runnable: those in ``build_dir`` are (re)built when
+    missing or stale; with ``native``, they are replaced by the native (C) builds of
+    ``build_dir/native`` (built when stale; needs a C compiler). True if anything was built."""
+    from .build import ensure_built
+
+    build_dir = Path(build_dir).resolve()
+    ours = [n for n, p in sc.units.items() if Path(p).resolve().parent == build_dir]
+    built = bool(ours) and ensure_built(build_dir)
+    if native:
+        from . import native_build
+
+        native_dir = build_dir / "native"
+        swap = [n for n in ours if Path(sc.units[n]).stem in PROJECT_MODELS]
+        if swap and not native_build.native_is_current(native_dir):
+            native_build.build_native(native_dir)
+            built = True
+        for n in swap:
+            sc.units[n] = native_dir / Path(sc.units[n]).name
+    return built
+
+
+def simulate_scenario(
+    sc: Scenario, *, interrupt: SignalLatch | None = None, progress: Progress | None = None
+) -> np.ndarray:
+    """The result array of a scenario as it stands (see :func:`simulate`)."""
+    return _simulate(progress=progress, interrupt=interrupt, **sc.run_kwargs())
+
+
+def run_scenario(
+    path: str | Path,
+    *,
+    stop_time: float | None = None,
+    step_size: float | None = None,
+    start_values: StartValues | None = None,
+    native: bool = False,
+    build_dir: str | Path = "build",
+) -> np.ndarray:
+    """The result array of a TOML scenario or an .ssp package, as ``lorentz-fmu simulate``
+    computes it (without writing files): ``stop_time``, ``step_size`` [s] and
+    ``start_values`` (``{"torque.Q": 1.0}``) override the file; ``native`` runs the native
+    builds of the project's FMUs. A bad file or override raises :class:`ScenarioError`
+    naming it."""
+    sc = open_scenario(path, build_dir=build_dir)
+    try:
+        apply_overrides(sc, stop_time, step_size)
+        try:
+            values = split_start_values(start_values, list(sc.units))
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        for name, table in values.items():
+            sc.parameters.setdefault(name, {}).update(table)
+        if not sc.outputs:
+            sc.outputs = list(dict.fromkeys(c.source for c in sc.connections))
+        prepare_scenario(sc, build_dir=build_dir, native=native)
+        validate(sc)
+        return simulate_scenario(sc)
+    finally:
+        if sc.resources is not None:
+            sc.resources.cleanup()  # type: ignore[attr-defined]
