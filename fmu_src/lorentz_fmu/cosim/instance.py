@@ -222,18 +222,29 @@ class FmuInstance:
         """Whether the FMU declares fmi2GetFMUstate/fmi2SetFMUstate."""
         return bool(self.model_description.coSimulation.canGetAndSetFMUstate)
 
+    # (try/except rather than _noting: these run three times per instance and step in the
+    # predictor-corrector)
     def get_state(self) -> object:
         """A new FMU state (an opaque fmi2FMUstate) of the instance now; free it with free_state."""
-        with self._noting():
+        try:
             return self.slave.getFMUstate()
+        except FMICallException as exc:
+            self.worst_status = max(self.worst_status, exc.status)
+            raise
 
     def set_state(self, state: object) -> None:
-        with self._noting():
+        try:
             self.slave.setFMUstate(state)
+        except FMICallException as exc:
+            self.worst_status = max(self.worst_status, exc.status)
+            raise
 
     def free_state(self, state: object) -> None:
-        with self._noting():
+        try:
             self.slave.freeFMUstate(state)
+        except FMICallException as exc:
+            self.worst_status = max(self.worst_status, exc.status)
+            raise
 
     def problems(self) -> list[LogRecord]:
         """Messages logged with status Warning or worse."""
@@ -282,7 +293,7 @@ class RealBuffer:
         self.instance, self.names, self.n = instance, tuple(names), n
         self.vr = (ctypes.c_uint * n)(*[instance.vr(v) for v in names])
         self.values = values if values is not None else (ctypes.c_double * n)()
-        self.view = np.frombuffer(self.values, dtype=np.float64)  # the values without a copy
+        self.view = np.frombuffer(memoryview(self.values), dtype=np.float64)  # the values, not a copy
         # bound now: a wrapper put on the instance before this buffer exists is honoured
         self._component, self._get, self._set = instance.component, instance.get_real, instance.set_real
 

@@ -183,6 +183,7 @@ class Master:
         self.units, self.connections = dict(units), list(connections)
         self.start, self.stop, self.step_size = start, stop, step
         self.algorithm, self.scheme_name = algorithm, scheme
+        self._gauss_seidel = algorithm == "gauss-seidel"
         self.progress, self.latch = progress, interrupt if interrupt is not None else NoLatch()
         self._dtype = np.dtype([("time", np.float64)] + [(o, np.float64) for o in self.outputs])
         self._data = np.zeros((self.n_steps + 1, len(self.outputs) + 1))
@@ -242,7 +243,7 @@ class Master:
 
     def step(self, t: float, step: float, corrector: bool = False) -> None:
         """One pass: every instance gets its inputs (and rates) and steps from t by ``step`` [s]."""
-        gauss_seidel = self.algorithm == "gauss-seidel"
+        gauss_seidel = self._gauss_seidel
         if not gauss_seidel:
             # Jacobi: every output is read before any input is set (with direct feedthrough,
             # reading after setting would make it Gauss-Seidel).
