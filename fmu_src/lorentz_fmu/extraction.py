@@ -12,7 +12,7 @@ but fails is a clean failure: NULL, with a logged reason). So the host must get 
 right: :func:`extract_fmu` picks a folder whose URI survives that treatment, and
 :func:`unzip_dir_for` refuses, with a message, a folder that would not.
 
-Host side only (imported by :mod:`lorentz_fmu.units`, never by the FMUs).
+Host side only (imported by :mod:`lorentz_fmu.cosim.instance`, never by the FMUs).
 """
 
 from __future__ import annotations

@@ -68,7 +68,7 @@ def test_editing_the_driver_does_not_make_the_units_stale(tmp_path, monkeypatch)
     shutil.copytree(build.PACKAGE_DIR, copy, ignore=shutil.ignore_patterns("__pycache__"))
     monkeypatch.setattr(build, "PACKAGE_DIR", copy)
     before = build.source_digest()
-    for host_side in ("cli.py", "cosim.py", "plot.py"):
+    for host_side in ("cli.py", "api.py", "cosim/master.py", "plot.py"):
         (copy / host_side).write_text((copy / host_side).read_text() + "\n# edited\n")
     assert build.source_digest() == before
     (copy / "physics" / "torque.py").write_text((copy / "physics" / "torque.py").read_text() + "\n# edited\n")
