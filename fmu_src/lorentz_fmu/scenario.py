@@ -118,10 +118,10 @@ def _read_toml(path: Path) -> dict:
         raise ScenarioError(f"{path}: not valid TOML: {exc}") from None
 
 
-def load(path: str | Path, build_dir: str | Path = "build", native: bool = False) -> Scenario:
-    """Read a TOML scenario. ``fmu = "LorentzTorque"`` names a unit built into build_dir
-    (into build_dir/native with ``native``, and always for a native-only unit); a value
-    ending in .fmu is a file, relative to the scenario's folder."""
+def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
+    """Read a TOML scenario. ``fmu = "LorentzTorque"`` names a unit built into build_dir (a
+    native-only unit into build_dir/native); a value ending in .fmu is a file, relative to
+    the scenario's folder."""
     path = Path(path)
     doc = _read_toml(path)
     _known(f"{path}: the scenario", doc, TOP_KEYS)
@@ -145,7 +145,7 @@ def load(path: str | Path, build_dir: str | Path = "build", native: bool = False
             )
         if fmu.endswith(".fmu"):
             units[name] = path.parent / fmu
-        elif native or fmu in NATIVE_ONLY:
+        elif fmu in NATIVE_ONLY:
             units[name] = Path(build_dir) / NATIVE_SUBDIR / f"{fmu}.fmu"
         else:
             units[name] = Path(build_dir) / f"{fmu}.fmu"
