@@ -9,9 +9,7 @@ import argparse
 from pathlib import Path
 
 import numpy as np
-from lorentz_fmu import scenario
-from lorentz_fmu.build import ensure_built
-from lorentz_fmu.cosim import simulate
+from lorentz_fmu.api import run_scenario
 from lorentz_fmu.plot import plot_columns, plot_coupled
 
 HERE = Path(__file__).resolve().parent
@@ -25,16 +23,17 @@ def run_reference_spinner(
     build_dir: str | Path = "build",
 ) -> np.ndarray:
     """The coupled run of examples/reference_spinner.toml; returns the result array."""
-    ensure_built(build_dir)
-    sc = scenario.load(HERE / "reference_spinner.toml", build_dir=build_dir)
-    scenario.apply_overrides(
-        sc, stop=stop, step=step, sets=[f"torque.Q={charge}"] if charge is not None else []
+    result = run_scenario(
+        HERE / "reference_spinner.toml",
+        stop_time=stop,
+        step_size=step,
+        start_values={"torque.Q": charge} if charge is not None else None,
+        output=plot_columns(),
+        build_dir=build_dir,
     )
-    sc.outputs += [c for c in plot_columns() if c not in sc.outputs]
-    scenario.validate(sc)
-    result = simulate(**sc.run_kwargs())
     if plot:
-        plot_coupled(result, plot, title=f"reference spinner, Q = {sc.parameters['torque']['Q']:g} C")
+        charged = "" if charge is None else f", Q = {charge:g} C"
+        plot_coupled(result, plot, title=f"reference spinner{charged}")
     return result
 
 

@@ -178,12 +178,14 @@ def run_scenario(
     stop_time: float | None = None,
     step_size: float | None = None,
     start_values: StartValues | None = None,
+    output: Sequence[str] | None = None,
     native: bool = False,
     build_dir: str | Path = "build",
 ) -> np.ndarray:
     """The result array of a TOML scenario or an .ssp package, as ``lorentz-fmu simulate``
     computes it (without writing files): ``stop_time``, ``step_size`` [s] and
-    ``start_values`` (``{"torque.Q": 1.0}``) override the file; ``native`` runs the native
+    ``start_values`` (``{"torque.Q": 1.0}``) override the file; ``output`` adds recorded
+    columns (``instance.variable``) to the file's; ``native`` runs the native
     builds of the project's FMUs. A bad file or override raises :class:`ScenarioError`
     naming it."""
     sc = open_scenario(path, build_dir=build_dir)
@@ -197,6 +199,7 @@ def run_scenario(
             sc.parameters.setdefault(name, {}).update(table)
         if not sc.outputs:
             sc.outputs = list(dict.fromkeys(c.source for c in sc.connections))
+        sc.outputs += [c for c in output or () if c not in sc.outputs]
         prepare_scenario(sc, build_dir=build_dir, native=native)
         validate(sc)
         return simulate_scenario(sc)
