@@ -63,6 +63,8 @@ class GuardedSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._mode = Mode.INSTANTIATED
         self._t = 0.0
+        self._getter_cache: dict = {}  # (kind, value references) -> getters, checked
+        self._setter_cache: dict = {}  # (kind, value references, mode) -> setters, checked
 
     # --- refusal ------------------------------------------------------------------------
     def refuse(self, call: str, reasons: list[str]) -> None:
@@ -143,10 +145,20 @@ class GuardedSlave(Fmi2Slave):
             self.refuse(call, bad)
         return found
 
+    def _getters(self, call: str, vrs, kind: str) -> list:
+        """The getters of ``vrs``, checked once per list of value references (a master asks
+        for the same list at every step)."""
+        key = (kind, tuple(vrs))
+        getters = self._getter_cache.get(key)
+        if getters is None:
+            getters = [v.getter for v in self._lookup(call, vrs, kind)]
+            self._getter_cache[key] = getters
+        return getters
+
     def _get(self, call: str, vrs, kind: str, convert) -> list:
-        variables = self._lookup(call, vrs, kind)
-        values = [convert(v.getter()) for v in variables]
-        if kind == "Real":
+        values = [convert(get()) for get in self._getters(call, vrs, kind)]
+        if kind == "Real" and not all(map(math.isfinite, values)):
+            variables = self._lookup(call, vrs, kind)
             pairs = zip(variables, values, strict=True)
             bad = [f"{v.name} = {x!r}" for v, x in pairs if not math.isfinite(x)]
             if bad:
@@ -155,9 +167,19 @@ class GuardedSlave(Fmi2Slave):
         return values
 
     def _set(self, call: str, vrs, values, kind: str) -> None:
+        key = (kind, tuple(vrs), self._mode)
+        setters = self._setter_cache.get(key)
+        if setters is None:
+            setters = self._checked_setters(call, vrs, kind)
+            self._setter_cache[key] = setters
+        if len(values) != len(setters):
+            self.refuse(call, [f"{len(values)} values for {len(setters)} value references"])
+        for set_, value in zip(setters, values, strict=True):
+            set_(value)
+
+    def _checked_setters(self, call: str, vrs, kind: str) -> list:
+        """The setters of ``vrs``, if each may be set in the present state (else refused)."""
         variables = self._lookup(call, vrs, kind)
-        if len(values) != len(variables):
-            self.refuse(call, [f"{len(values)} values for {len(variables)} value references"])
         bad = []
         for var in variables:
             if var.causality in (Fmi2Causality.output, Fmi2Causality.local) or var.setter is None:
@@ -172,8 +194,7 @@ class GuardedSlave(Fmi2Slave):
                 bad.append(f"{var.name} cannot be set after fmi2Terminate")
         if bad:
             self.refuse(call, bad)
-        for var, value in zip(variables, values, strict=True):
-            var.setter(value)
+        return [var.setter for var in variables]
 
     def get_real(self, vrs):
         return self._get("fmi2GetReal", vrs, "Real", float)
