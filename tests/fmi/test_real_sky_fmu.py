@@ -17,6 +17,7 @@ import pytest
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from lorentz_fmu import scenario
+from lorentz_fmu.cosim.instance import DISCARD, FATAL, OK, FmuInstance
 from lorentz_fmu.physics import epoch, igrf, reference
 from lorentz_fmu.physics.attitude import dcm
 from lorentz_fmu.physics.field import dipole_axis, dipole_field, eta_m_at
@@ -24,7 +25,6 @@ from lorentz_fmu.physics.orbit import Elements, propagate
 from lorentz_fmu.physics.orbit_j2 import mean_elements, propagate_j2
 from lorentz_fmu.physics.torque import report_torque
 from lorentz_fmu.physics.vec import matvec, tmatvec
-from lorentz_fmu.units import DISCARD, FATAL, OK, FmuUnit
 from lorentz_fmu.verification.monolithic import simulate_monolithic, torque_function
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -44,7 +44,7 @@ W_B = (0.02, -0.01, 3.0)  # rad/s
 
 def run(fmu, values, times, stop=None):
     """{output: [value at each t]} after stepping the unit from 0 through ``times`` [s]."""
-    with FmuUnit(fmu, "torque") as u:
+    with FmuInstance(fmu, "torque") as u:
         u.initialize(0.0, stop, values=values)
         u.set(dict(zip(INPUTS, [*Q_UNIT, *W_B], strict=True)))
         names = [v.name for v in u.model_description.modelVariables if v.causality == "output"]
@@ -139,7 +139,7 @@ def test_j2_orbit_is_the_secular_drift_of_the_mean_elements(torque_fmu):
 
 
 def refusal(fmu, values, stop=None) -> str:
-    with FmuUnit(fmu, "torque") as u:
+    with FmuInstance(fmu, "torque") as u:
         with pytest.raises(FMICallException) as exc:
             u.initialize(0.0, stop, values=values)
         assert exc.value.status == FATAL  # pythonfmu's only non-OK status for a failing call
@@ -181,14 +181,14 @@ def test_bad_dates_and_models_are_refused_naming_the_parameter(torque_fmu, value
 
 
 def test_the_report_dipole_needs_no_date(torque_fmu):
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(0.0, 1e9, values={"jd0": 0.0, "field_model": 1, "orbit_model": 2})
         assert u.do_step(0.0, 10.0) == OK
 
 
 def test_a_step_beyond_igrf_years_is_discarded_with_the_reason(torque_fmu):
     jd0 = epoch.jd_from_iso("2029-12-31T23:00:00Z")
-    with FmuUnit(torque_fmu, "torque") as u:
+    with FmuInstance(torque_fmu, "torque") as u:
         u.initialize(0.0, values={"jd0": jd0, "field_model": 2})  # no stopTime given
         assert u.do_step(0.0, 1800.0) == OK
         before = u.get(["BX", "X"])
@@ -233,7 +233,7 @@ def test_monolithic_reference_takes_the_new_parameters():
     )
     assert torque(600.0, Q_UNIT, W_B) == pytest.approx(expected, rel=1e-12)
     res = simulate_monolithic(np.linspace(0.0, 20.0, 3), params)
-    assert np.isfinite(res["wz"]).all()
+    assert np.isfinite(res["attitude.wz"]).all()
     with pytest.raises(ValueError, match=r"jd0: 2470000.5 .*1900-01-01 to 2030-01-01"):
         torque_function({"field_model": 2, "jd0": 2470000.5})
 
@@ -323,11 +323,11 @@ def test_cli_runs_igrf_from_an_iso_date(fmu_dir, tmp_path):
 
 PROBE = """
 import sys
-from lorentz_fmu.units import FmuUnit
+from lorentz_fmu.cosim import FmuInstance
 fmu = sys.argv[1]
-with FmuUnit(fmu, "first") as u:  # the package is imported from this folder, then it goes
+with FmuInstance(fmu, "first") as u:  # the package is imported from this folder, then it goes
     u.initialize(0.0)
-with FmuUnit(fmu, "second") as u:
+with FmuInstance(fmu, "second") as u:
     u.initialize(0.0, values={"jd0": 2461387.5, "field_model": 2})
     print("B =", u.get(["B"])[0])
 """
@@ -335,7 +335,7 @@ with FmuUnit(fmu, "second") as u:
 
 def test_igrf_works_after_the_first_instance_folder_is_gone(torque_fmu):
     # pythonfmu imports the bundled package once per process, from the first instance's
-    # unzipped folder; FmuUnit removes it at close. The coefficients must not be read from
+    # unzipped folder; FmuInstance removes it at close. The coefficients must not be read from
     # there later (they were: FileNotFoundError, fmi2Fatal). A child process: a fresh import.
     proc = subprocess.run(
         [sys.executable, "-c", PROBE, str(torque_fmu)], capture_output=True, text=True, timeout=120

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 DEG_PER_RAD = 180.0 / math.pi
 
 # unit name -> exponents of the SI base units (FMI 2.0 BaseUnit, kg m s A K mol cd rad)
-UNITS: dict[str, dict[str, int]] = {
+BASE_UNITS: dict[str, dict[str, int]] = {
     "1": {},
     "s": {"s": 1},
     "d": {"s": 1},  # the day, 86400 s (UNIT_FACTORS): Julian dates
@@ -33,6 +33,17 @@ UNITS: dict[str, dict[str, int]] = {
 # unit name -> BaseUnit factor, for units that are not coherent SI: value in SI = factor * value
 # (FMI 2.0 BaseUnit; offset 0). Every other unit has factor 1.
 UNIT_FACTORS: dict[str, float] = {"d": 86400.0}
+
+
+def base_unit(name: str) -> dict[str, str]:
+    """The BaseUnit attributes of unit ``name`` (FMI 2.0 and SSP 1.0 alike): the exponents, and
+    the factor where it is not 1 (%.17g: the day's is written "86400")."""
+    attrs = {k: str(e) for k, e in BASE_UNITS[name].items()}
+    if name in UNIT_FACTORS:
+        attrs["factor"] = f"{UNIT_FACTORS[name]:.17g}"
+    return attrs
+
+
 # unit name -> (display unit, factor) with display value = factor * value (FMI 2.0 DisplayUnit)
 DISPLAY_UNITS: dict[str, tuple[str, float]] = {
     "rad": ("deg", DEG_PER_RAD),
@@ -48,7 +59,7 @@ class Var:
 
     name: str
     causality: str  # "parameter", "input", "output" or "local"
-    unit: str  # a key of UNITS; "" for Integer variables
+    unit: str  # a key of BASE_UNITS; "" for Integer variables
     description: str
     start: float | int | None = None
     type: str = "Real"  # "Real" or "Integer"
