@@ -147,10 +147,11 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
             f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
         )
     if not errors:
-        try:  # jd0 inside IGRF-14's years when a field model uses the date
-            sky.check_sky_parameters(
-                values["jd0"], values["field_model"], values["nmax"], values["orbit_model"]
-            )
+        # jd0 inside IGRF-14's years when a field model uses the date; the models are Integer
+        # variables, whole numbers by now (check_range and the FMU-state check)
+        models = (int(values["field_model"]), int(values["nmax"]), int(values["orbit_model"]))
+        try:
+            sky.check_sky_parameters(values["jd0"], *models)
         except ValueError as exc:
             errors.append(f"parameter {exc}")
     return errors
