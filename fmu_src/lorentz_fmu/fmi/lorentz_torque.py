@@ -81,6 +81,38 @@ VARIABLES: list[Var] = [
     out("VZ", "m/s", "Velocity in N, Z", (), _ORBIT),
     out("f", "rad", "True anomaly (continuous, not wrapped)", (), _ORBIT),
     out("r", "m", "Geocentric distance", (), _ORBIT),
+    # Appended for the real sky (value references above unchanged).
+    param("jd0", "d", 2451545.0, "Julian date (UTC) of t = 0; scenarios accept an ISO 8601 date"),
+    Var(
+        "field_model",
+        "parameter",
+        "",
+        "1: the report's tilted dipole; 2: IGRF-14 to degree nmax; 3: the centred dipole of IGRF-14 at jd0",
+        1,
+        type="Integer",
+        min=1,
+        max=3,
+    ),
+    Var(
+        "nmax",
+        "parameter",
+        "",
+        "Degree of the IGRF-14 expansion (field_model 2)",
+        13,
+        type="Integer",
+        min=1,
+        max=13,
+    ),
+    Var(
+        "orbit_model",
+        "parameter",
+        "",
+        "1: Kepler; 2: Kepler with the secular J2 drift of the node, the perigee and the mean anomaly",
+        1,
+        type="Integer",
+        min=1,
+        max=2,
+    ),
 ]
 _STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}

@@ -8,7 +8,7 @@ and a ModelStructure whose Outputs and InitialUnknowns carry true dependencies.
 
 import xml.etree.ElementTree as ET
 
-from .variables import DISPLAY_UNITS, UNITS, Var
+from .variables import DISPLAY_UNITS, UNIT_FACTORS, UNITS, Var
 
 # Order of fmiModelDescription's children in the FMI 2.0 schema.
 _CHILD_ORDER = (
@@ -38,7 +38,10 @@ def _unit_definitions(variables: list[Var]) -> ET.Element:
     defs = ET.Element("UnitDefinitions")
     for name in used:
         unit = ET.SubElement(defs, "Unit", name=name)
-        ET.SubElement(unit, "BaseUnit", {k: str(e) for k, e in UNITS[name].items()})
+        base = {k: str(e) for k, e in UNITS[name].items()}
+        if name in UNIT_FACTORS:
+            base["factor"] = f"{UNIT_FACTORS[name]:.17g}"  # 86400 for d
+        ET.SubElement(unit, "BaseUnit", base)
         if name in DISPLAY_UNITS:
             disp, factor = DISPLAY_UNITS[name]
             ET.SubElement(unit, "DisplayUnit", name=disp, factor=repr(factor))

@@ -28,7 +28,10 @@ UNITS: dict[str, dict[str, int]] = {
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2": {"kg": 1, "m": 2},
+    "d": {"s": 1},
 }
+# unit name -> BaseUnit factor, SI value = factor * value (units that are not SI-coherent)
+UNIT_FACTORS: dict[str, float] = {"d": 86400.0}
 # unit name -> (display unit, factor) with display value = factor * value (FMI 2.0 DisplayUnit)
 DISPLAY_UNITS: dict[str, tuple[str, float]] = {
     "rad": ("deg", DEG_PER_RAD),

@@ -20,9 +20,11 @@
 
 static int check_parameters(fmu_t *c, const fmu_state_t *s)
 {
-    int n = lorentz_torque_parameter_errors(c, CS_VARIABLES, s, T0);
+    int n = lorentz_torque_parameter_errors(c, CS_VARIABLES, s, T0, CS_jd0);
     return n + rigid_body_parameter_errors(c, CS_VARIABLES, s, A0);
 }
+
+static int check_experiment(fmu_t *c) { return torque_experiment_errors(c, CS_jd0); }
 
 static void changed(fmu_t *c, int vr)
 {
@@ -36,7 +38,7 @@ static void update_params(fmu_t *c)
 {
     if (!c->params_changed) return;
     c->params_valid = check_parameters(NULL, &c->s) == 0;
-    if (c->params_valid) torque_params_from(&c->s, T0, &c->tp);
+    if (c->params_valid) torque_params_from(&c->s, T0, CS_jd0, &c->tp);
     c->params_changed = 0;
 }
 
@@ -70,7 +72,7 @@ static void refresh(fmu_t *c)
     rigid_body_outputs(s, A0, att);
     for (int k = 0; k < 11; ++k) s->r[CS_q1 + k] = att[k];
     s->i[CS_n_steps] = (int32_t)s->steps;
-    if (!c->params_valid || !c->dirty) return;
+    if (!c->params_valid || !c->dirty || !torque_date_ok(&c->tp, s->t, "", NULL, 0)) return;
     c->dirty = 0;
     orbit_state_t st;
     double B_N[3], A[3][3], M_B[3], M_N[3], B_B[3];
@@ -93,6 +95,12 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
     fmu_state_t *s = &c->s;
     char rt[PY_REPR_SIZE];
     update_params(c);
+    char what[80], why[400];
+    snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t + h, rt));
+    if (!torque_date_ok(&c->tp, t + h, what, why, sizeof why)) { /* the stages reach t + h */
+        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s; the state is unchanged", py_repr(t, rt), why);
+        return fmi2Discard;
+    }
     coupled_t k = {&c->tp, &s->r[A0 + RBA_Ix]};
     double y[8];
     memcpy(y, s->y, sizeof y);
@@ -114,5 +122,5 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
 
 const fmu_unit_t FMU_UNIT = {
     MODEL_IDENTIFIER, MODEL_GUID, KIND_CHARGED_SPACECRAFT, CS_NVARS, CS_VARIABLES, 1, check_parameters, start,
-    changed,          refresh,    do_step,                 restored,
+    changed,          refresh,    do_step,                 restored,  check_experiment,
 };

@@ -11,6 +11,7 @@
 #include <string.h>
 
 #include "pyfmt.h"
+#include "sky.h"
 #include "vars_LorentzTorque.h"
 #include "vars_RigidBodyAttitude.h"
 
@@ -81,9 +82,46 @@ static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t 
     return errors;
 }
 
-int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base)
+/* Offsets of the sky parameters from jd0 (they follow each other in every table). */
+#define SKY_JD0 0
+#define SKY_FIELD_MODEL (LT_field_model - LT_jd0)
+#define SKY_NMAX (LT_nmax - LT_jd0)
+#define SKY_ORBIT_MODEL (LT_orbit_model - LT_jd0)
+#define SKY_N (LT_orbit_model - LT_jd0 + 1)
+#define LT_N_FIRST (LT_cz + 1) /* the parameters before the inputs */
+/* compile-time check: the parameters are a..cz, then jd0..orbit_model (a negative size if not) */
+typedef char lt_parameter_layout_check[(LT_N_FIRST + SKY_N == LT_N_PARAMETERS && SKY_N == 4) ? 1 : -1];
+
+/* sky.check_sky_parameters: the same checks and messages. */
+static int sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int sky)
 {
-    int errors = check_table_range(c, vars, s, base, LT_N_PARAMETERS);
+    static const char *const FIELD_MODELS = "{1: 'tilted dipole (report)', 2: 'IGRF-14', 3: 'IGRF-14 centred dipole "
+                                            "of jd0'}";
+    static const char *const ORBIT_MODELS = "{1: 'Kepler', 2: 'Kepler with J2 secular drift'}";
+    int fm = s->i[sky + SKY_FIELD_MODEL], om = s->i[sky + SKY_ORBIT_MODEL], nmax = s->i[sky + SKY_NMAX];
+    if (fm < 1 || fm > 3) {
+        fmu_log(c, fmi2Error, "field_model = %d is outside the valid range 1-3 (%s)", fm, FIELD_MODELS);
+        return 1;
+    }
+    if (om < 1 || om > 2) {
+        fmu_log(c, fmi2Error, "orbit_model = %d is outside the valid range 1-2 (%s)", om, ORBIT_MODELS);
+        return 1;
+    }
+    if (nmax < 1 || nmax > IGRF_NMAX) {
+        fmu_log(c, fmi2Error, "nmax = %d is outside the valid range 1-%d", nmax, IGRF_NMAX);
+        return 1;
+    }
+    char why[300];
+    if (fm != 1 && !sky_jd_ok(s->r[sky + SKY_JD0], "jd0", why, sizeof why)) {
+        fmu_log(c, fmi2Error, "%s", why);
+        return 1;
+    }
+    return 0;
+}
+
+int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky)
+{
+    int errors = check_table_range(c, vars, s, base, LT_N_FIRST) + check_table_range(c, vars, s, sky, SKY_N);
     double a = s->r[base + LT_a], e = s->r[base + LT_e];
     if (!errors && a * (1.0 - e) < R_EARTH) {
         char ra[PY_REPR_SIZE], re[PY_REPR_SIZE];
@@ -93,6 +131,7 @@ int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_s
                 py_repr(a, ra), py_repr(e, re), a * (1.0 - e), R_EARTH);
         errors++;
     }
+    if (!errors) errors += sky_parameter_errors(c, s, sky);
     return errors;
 }
 
@@ -130,7 +169,7 @@ int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state
     return errors;
 }
 
-void torque_params_from(const fmu_state_t *s, int base, torque_params_t *p)
+void torque_params_from(const fmu_state_t *s, int base, int sky, torque_params_t *p)
 {
     const double *r = s->r + base;
     elements_t el = {r[LT_a], r[LT_e], r[LT_inc], r[LT_raan], r[LT_argp], r[LT_f0], r[LT_mu]};
@@ -139,7 +178,34 @@ void torque_params_from(const fmu_state_t *s, int base, torque_params_t *p)
     p->beta_m = r[LT_beta_m], p->eta_m0 = r[LT_eta_m0], p->B0 = r[LT_B0], p->omega_earth = r[LT_omega_earth];
     p->torque_model = s->i[base + LT_torque_model];
     p->c_B[0] = r[LT_cx], p->c_B[1] = r[LT_cy], p->c_B[2] = r[LT_cz];
+    p->jd0 = s->r[sky + SKY_JD0];
+    p->field_model = s->i[sky + SKY_FIELD_MODEL], p->nmax = s->i[sky + SKY_NMAX];
+    p->orbit_model = s->i[sky + SKY_ORBIT_MODEL];
+    torque_params_sky(p);
     torque_params_prepare(p);
+}
+
+int torque_date_ok(const torque_params_t *p, double t, const char *what, char *why, size_t n)
+{
+    /* only IGRF-14 itself needs the date beyond jd0 */
+    return p->field_model != 2 || sky_jd_ok(p->jd0 + t / 86400.0, what, why, n);
+}
+
+int torque_experiment_errors(fmu_t *c, int sky)
+{
+    /* the dates of the experiment's start and (if given) stop time, as doStep would meet them */
+    if (c->s.i[sky + SKY_FIELD_MODEL] != 2) return 0;
+    double times[2] = {c->s.t, c->stop_time};
+    static const char *const names[2] = {"startTime", "stopTime"};
+    for (int k = 0; k < 1 + c->stop_time_defined; ++k) {
+        char rt[PY_REPR_SIZE], what[80], why[400];
+        snprintf(what, sizeof what, "jd0 + %s (%s = %s s)", names[k], names[k], py_repr(times[k], rt));
+        if (!sky_jd_ok(c->s.r[sky + SKY_JD0] + times[k] / 86400.0, what, why, sizeof why)) {
+            fmu_log(c, fmi2Error, "%s", why);
+            return 1;
+        }
+    }
+    return 0;
 }
 
 static double start_norm(const double *q0)
@@ -304,7 +370,7 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
                                fmi2Real startTime, fmi2Boolean stopTimeDefined, fmi2Real stopTime)
 {
     fmu_t *c = comp;
-    (void)toleranceDefined, (void)tolerance, (void)stopTimeDefined, (void)stopTime;
+    (void)toleranceDefined, (void)tolerance;
     CHECK_INSTANCE(c);
     if (!allowed(c, "fmi2SetupExperiment", MODE_INSTANTIATED)) return fmi2Error;
     if (!isfinite(startTime)) {
@@ -313,6 +379,8 @@ fmi2Status fmi2SetupExperiment(fmi2Component comp, fmi2Boolean toleranceDefined,
         return fmi2Error;
     }
     c->s.t = startTime;
+    c->stop_time_defined = stopTimeDefined && isfinite(stopTime);
+    c->stop_time = stopTime;
     c->dirty = 1;
     return fmi2OK;
 }
@@ -332,6 +400,7 @@ fmi2Status fmi2ExitInitializationMode(fmi2Component comp)
     CHECK_INSTANCE(c);
     if (!allowed(c, "fmi2ExitInitializationMode", MODE_INITIALIZATION)) return fmi2Error;
     if (UNIT->check_parameters(c, &c->s) > 0) return fmi2Error; /* stays in Initialization Mode */
+    if (UNIT->check_experiment && UNIT->check_experiment(c) > 0) return fmi2Error;
     c->mode = MODE_STEP_COMPLETE;
     c->s.initialized = 1;
     if (UNIT->start) UNIT->start(c);

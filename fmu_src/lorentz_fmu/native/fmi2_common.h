@@ -64,6 +64,8 @@ typedef struct {
     int logging_on;
     int time_free; /* right after fmi2SetFMUstate: the next doStep may start anywhere */
     double last_step;
+    int stop_time_defined; /* fmi2SetupExperiment's stopTime, for the unit's date check */
+    double stop_time;
     /* unit caches, rebuilt from s at any time */
     int dirty;          /* outputs must be re-evaluated */
     int params_changed; /* parameters must be re-checked */
@@ -91,6 +93,9 @@ typedef struct fmu_unit {
     void (*refresh)(fmu_t *c);         /* bring the outputs in s.r up to date */
     fmi2Status (*do_step)(fmu_t *c, double t, double h);
     void (*restored)(fmu_t *c); /* s was replaced (setFMUstate, reset) */
+    /* optional: number of problems of the experiment (start and stop time) with the valid
+     * parameters, logged with fmi2Error; checked at fmi2ExitInitializationMode */
+    int (*check_experiment)(fmu_t *c);
 } fmu_unit_t;
 
 extern const fmu_unit_t FMU_UNIT; /* defined by each unit */
@@ -102,11 +107,18 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
     ;
 /* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
-/* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base. */
-int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base);
+/* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base;
+ * the torque unit's jd0, field_model, nmax, orbit_model (appended to its table) at sky. */
+int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky);
 int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base);
-/* The torque unit's parameters from s at base (valid ones). */
-void torque_params_from(const fmu_state_t *s, int base, torque_params_t *p);
+/* The torque unit's parameters from s at base and sky (valid ones), the sky models applied. */
+void torque_params_from(const fmu_state_t *s, int base, int sky, torque_params_t *p);
+/* 1 if the date jd0 + t/86400 is inside IGRF-14 or the field model needs no date (field_model 1
+ * or 3); else 0 with the reason into why, naming jd0 + t and the valid range. */
+int torque_date_ok(const torque_params_t *p, double t, const char *what, char *why, size_t n);
+/* For check_experiment: the dates of the start and stop time (field_model 2), sky parameters at
+ * sky in c->s; logged with fmi2Error. */
+int torque_experiment_errors(fmu_t *c, int sky);
 /* Outputs q1..T_rot (11 values) of the rigid body from s, parameters at base. */
 void rigid_body_outputs(const fmu_state_t *s, int base, double out[11]);
 /* Initial state y from the parameters at base; logs if q0 is not normalized. */

@@ -1,5 +1,5 @@
-/* LorentzTorque, native: orbit (Kepler), tilted-dipole field and the electric torque, as
- * fmi/lorentz_torque.py. Direct feedthrough: the outputs are evaluated when read, from the
+/* LorentzTorque, native: orbit (Kepler, optionally with J2's drift), geomagnetic field (tilted
+ * dipole, IGRF-14 or its centred dipole at jd0) and the electric torque, as fmi/lorentz_torque.py. Direct feedthrough: the outputs are evaluated when read, from the
  * unit's time, parameters and inputs; after doStep(t, h) they belong to t + h. */
 #include <math.h>
 #include <stdio.h>
@@ -15,8 +15,10 @@
 
 static int check_parameters(fmu_t *c, const fmu_state_t *s)
 {
-    return lorentz_torque_parameter_errors(c, LT_VARIABLES, s, 0);
+    return lorentz_torque_parameter_errors(c, LT_VARIABLES, s, 0, LT_jd0);
 }
+
+static int check_experiment(fmu_t *c) { return torque_experiment_errors(c, LT_jd0); }
 
 static void changed(fmu_t *c, int vr)
 {
@@ -56,7 +58,7 @@ static void refresh(fmu_t *c)
     fmu_state_t *s = &c->s;
     if (c->params_changed) {
         c->params_valid = check_parameters(NULL, s) == 0;
-        if (c->params_valid) torque_params_from(s, 0, &c->tp);
+        if (c->params_valid) torque_params_from(s, 0, LT_jd0, &c->tp);
         c->params_changed = 0;
         c->orbit_valid = 0;
     }
@@ -64,13 +66,18 @@ static void refresh(fmu_t *c)
     c->dirty = 0;
     if (!c->params_valid) return;
     double t = s->t;
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE], what[80];
+    snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t, rt));
+    if (!torque_date_ok(&c->tp, t, what, why, sizeof why)) { /* IGRF-14 has no field then */
+        reject(c, why);
+        return;
+    }
     if (!c->orbit_valid || c->orbit_t != t) {
         field_at(&c->tp, t, &c->orbit, c->B_N);
         c->orbit_t = t;
         c->orbit_valid = 1;
     }
     const orbit_state_t *st = &c->orbit;
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
     double orbit[12] = {c->B_N[0],  c->B_N[1],  c->B_N[2],  norm3(c->B_N), st->r_N[0], st->r_N[1],
                         st->r_N[2], st->v_N[0], st->v_N[1], st->v_N[2],    st->f,      st->r};
     for (int k = 0; k < 12; ++k) {
@@ -113,11 +120,15 @@ static void refresh(fmu_t *c)
 
 static fmi2Status do_step(fmu_t *c, double t, double h)
 {
-    (void)h;
-    /* The torque at the step's start, for the inputs given: non-finite is a Discard. */
+    /* The torque at the step's start, for the inputs given: non-finite is a Discard; so is a
+     * step to a date that IGRF-14 does not cover. */
     refresh(c);
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE], what[80];
     if (!input_problem(&c->s, why, sizeof why) && c->input_error[0]) snprintf(why, sizeof why, "%s", c->input_error);
+    if (!why[0] && c->params_valid) {
+        snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t + h, rt));
+        torque_date_ok(&c->tp, t + h, what, why, sizeof why);
+    }
     if (why[0]) {
         fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
         return fmi2Discard;
@@ -127,5 +138,5 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
 
 const fmu_unit_t FMU_UNIT = {
     MODEL_IDENTIFIER, MODEL_GUID, KIND_LORENTZ_TORQUE, LT_NVARS, LT_VARIABLES, 0, check_parameters, NULL, changed,
-    refresh,          do_step,    restored,
+    refresh,          do_step,    restored,         check_experiment,
 };

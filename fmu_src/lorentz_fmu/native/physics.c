@@ -6,6 +6,8 @@
 
 #include <math.h>
 
+#include "sky.h"
+
 #define PI 3.141592653589793
 #define TWO_PI (2.0 * PI)
 
@@ -65,6 +67,20 @@ void torque_params_prepare(torque_params_t *p)
     p->ci = cos(el->inc), p->si = sin(el->inc);
     p->cw = cos(el->argp), p->sw = sin(el->argp);
     p->sb = sin(p->beta_m), p->cb = cos(p->beta_m);
+    p->raan_dot = p->argp_dot = p->mdot = 0.0;
+    if (p->orbit_model == 2) j2_rates(el, &p->raan_dot, &p->argp_dot, &p->mdot);
+}
+
+void torque_params_sky(torque_params_t *p)
+{
+    /* orbit_model 2 takes the given elements as osculating at t = 0 (orbit_j2.mean_elements) */
+    if (p->orbit_model == 2) j2_mean_elements(&p->el);
+    if (p->field_model != 1) {
+        double B0, beta_m, eta_m0;
+        igrf_dipole_parameters(p->jd0, &B0, &beta_m, &eta_m0);
+        p->B0 = B0; /* under IGRF the report torque's D = Q B0 / (4 r^3) takes the epoch's dipole */
+        if (p->field_model == 3) p->beta_m = beta_m, p->eta_m0 = eta_m0;
+    }
 }
 
 /* exact: as orbit.py (u from atan2, then its cosine and sine; f); else the cosine and sine
@@ -75,6 +91,13 @@ static void propagate_impl(const torque_params_t *p, double t, orbit_state_t *ou
     /* M(t) = M0 + n t, Kepler's equation, f from E, r = a(1 - e cos E); (21)-(33). */
     double a = p->el.a, e = p->el.e;
     double M = p->M0 + p->n * t;
+    double cO = p->cO, sO = p->sO, cw = p->cw, sw = p->sw;
+    if (p->orbit_model == 2) {
+        /* orbit_j2.propagate_j2: Omega, omega and M drift; orbit.propagate at its t = 0 */
+        M = p->M0 + p->mdot * t + p->n * 0.0;
+        double raan = p->el.raan + p->raan_dot * t, argp = p->el.argp + p->argp_dot * t;
+        cO = cos(raan), sO = sin(raan), cw = cos(argp), sw = sin(argp);
+    }
     double M_red = wrap_pi(M);
     double E = solve_kepler(M_red, e);
     double cE = cos(E), sE = sin(E);
@@ -82,7 +105,6 @@ static void propagate_impl(const torque_params_t *p, double t, orbit_state_t *ou
     double cf = (cE - e) / one_m_ecE;
     double sf = p->root * sE / one_m_ecE;
     double r = a * one_m_ecE;
-    double cw = p->cw, sw = p->sw;
     double u_sin = sw * cf + cw * sf, u_cos = cw * cf - sw * sf; /* u = omega + f */
     double cu = u_cos, su = u_sin;
     if (exact) {
@@ -92,7 +114,7 @@ static void propagate_impl(const torque_params_t *p, double t, orbit_state_t *ou
         cu = cos(u), su = sin(u);
     }
     /* Rows i_o, j_o of R(I, Omega, u), (21)-(29), (31)-(32). */
-    double cO = p->cO, sO = p->sO, ci = p->ci, si = p->si;
+    double ci = p->ci, si = p->si;
     double i_o[3] = {cO * cu - sO * su * ci, sO * cu + cO * su * ci, su * si};
     double j_o[3] = {-cO * su - sO * cu * ci, -sO * su + cO * cu * ci, cu * si};
     double vr = p->vscale * e * sf;
@@ -118,6 +140,10 @@ void dipole_field(const double i_o[3], double r, const double k_m[3], double B0,
 static void field_impl(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3], int exact)
 {
     propagate_impl(p, t, st, exact);
+    if (p->field_model == 2) {
+        igrf_field_N(st->r_N, p->jd0, t, p->nmax, B_N);
+        return;
+    }
     double eta_m = p->eta_m0 + p->omega_earth * t; /* the dipole turns with the Earth */
     double sb = p->sb;
     double k_m[3] = {sb * sin(eta_m), -sb * cos(eta_m), p->cb}; /* third row of L, (35), (39) */

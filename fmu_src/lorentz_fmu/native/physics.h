@@ -28,6 +28,11 @@ typedef struct {
     double Q, d, h, beta_m, eta_m0, B0, omega_earth;
     int torque_model; /* 1: the report's (50)-(52); 2: charge moment */
     double c_B[3];    /* m, charge centre offset in B */
+    /* the real sky (issue 12); torque_params_sky() replaces el, B0, beta_m, eta_m0 as the models ask */
+    double jd0;                    /* d, Julian date (UTC) of t = 0 */
+    int field_model, nmax;         /* 1 tilted dipole, 2 IGRF-14 to degree nmax, 3 IGRF-14's dipole of jd0 */
+    int orbit_model;               /* 1 Kepler, 2 Kepler with J2's secular drift (el then mean elements) */
+    double raan_dot, argp_dot, mdot; /* rad/s, J2 rates of the mean elements (orbit_model 2) */
     /* constants of the orbit and the dipole, from torque_params_prepare() */
     double n, root, vscale;                 /* rad/s, 1, m/s */
     double cO, sO, ci, si, cw, sw, sb, cb; /* cos, sin of raan, inc, argp, beta_m */
@@ -36,8 +41,12 @@ typedef struct {
 double py_fmod(double x, double y); /* Python's float %: the sign of y */
 double solve_kepler(double M, double e);
 double initial_mean_anomaly(const elements_t *el);
-/* Fills M0 and the constants of p from p->el, p->beta_m. */
+/* Fills M0 and the constants of p from p->el, p->beta_m (and the J2 rates for orbit_model 2). */
 void torque_params_prepare(torque_params_t *p);
+/* For valid sky parameters (jd0 inside IGRF-14 if field_model != 1): the mean elements for
+ * orbit_model 2; for field_model 2 and 3 the epoch's centred-dipole B0 (the report torque's D),
+ * for 3 also its beta_m, eta_m0 (sky.dipole_of). Call before torque_params_prepare(). */
+void torque_params_sky(torque_params_t *p);
 void propagate(const torque_params_t *p, double t, orbit_state_t *out);
 void dipole_field(const double i_o[3], double r, const double k_m[3], double B0, double B_N[3]);
 void field_at(const torque_params_t *p, double t, orbit_state_t *st, double B_N[3]);

@@ -49,6 +49,10 @@ class TorqueParameters:
     cx: float = 0.0  # m, charge centre offset, body x (model 2)
     cy: float = 0.0  # m
     cz: float = 0.0  # m
+    jd0: float = 2451545.0  # d, Julian date (UTC) of t = 0
+    field_model: int = 1  # 1: the report's tilted dipole; 2: IGRF-14; 3: IGRF-14's centred dipole of jd0
+    nmax: int = 13  # degree of the IGRF-14 expansion (field_model 2)
+    orbit_model: int = 1  # 1: Kepler; 2: Kepler with J2's secular drift
 
 
 @dataclass(frozen=True)
