@@ -72,7 +72,7 @@ static void refresh(fmu_t *c)
     rigid_body_outputs(s, A0, att);
     for (int k = 0; k < 11; ++k) s->r[CS_q1 + k] = att[k];
     s->i[CS_n_steps] = (int32_t)s->steps;
-    if (!c->params_valid || !c->dirty || !torque_date_ok(&c->tp, s->t, "", NULL, 0)) return;
+    if (!c->params_valid || !c->dirty || !torque_date_ok(&c->tp, s->t, NULL, 0)) return;
     c->dirty = 0;
     orbit_state_t st;
     double B_N[3], A[3][3], M_B[3], M_N[3], B_B[3];
@@ -95,9 +95,8 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
     fmu_state_t *s = &c->s;
     char rt[PY_REPR_SIZE];
     update_params(c);
-    char what[80], why[400];
-    snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t + h, rt));
-    if (!torque_date_ok(&c->tp, t + h, what, why, sizeof why)) { /* the stages reach t + h */
+    char why[400];
+    if (c->params_valid && !torque_date_ok(&c->tp, t + h, why, sizeof why)) { /* the stages reach t + h */
         fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s; the state is unchanged", py_repr(t, rt), why);
         return fmi2Discard;
     }

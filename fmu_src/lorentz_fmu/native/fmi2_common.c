@@ -185,10 +185,14 @@ void torque_params_from(const fmu_state_t *s, int base, int sky, torque_params_t
     torque_params_prepare(p);
 }
 
-int torque_date_ok(const torque_params_t *p, double t, const char *what, char *why, size_t n)
+int torque_date_ok(const torque_params_t *p, double t, char *why, size_t n)
 {
-    /* only IGRF-14 itself needs the date beyond jd0 */
-    return p->field_model != 2 || sky_jd_ok(p->jd0 + t / 86400.0, what, why, n);
+    /* only IGRF-14 itself needs the date beyond jd0; the message is formatted only when needed */
+    double jd = p->jd0 + t / 86400.0;
+    if (p->field_model != 2 || sky_jd_ok(jd, "", NULL, 0)) return 1;
+    char rt[PY_REPR_SIZE], what[80];
+    snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t, rt));
+    return sky_jd_ok(jd, what, why, n);
 }
 
 int torque_experiment_errors(fmu_t *c, int sky)
@@ -267,6 +271,7 @@ static void load_start_values(fmu_t *c)
     c->input_error[0] = '\0';
     c->time_free = 0;
     c->last_step = 0.0;
+    c->stop_time_defined = 0;
     if (UNIT->restored) UNIT->restored(c);
 }
 

@@ -114,8 +114,8 @@ int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state
 /* The torque unit's parameters from s at base and sky (valid ones), the sky models applied. */
 void torque_params_from(const fmu_state_t *s, int base, int sky, torque_params_t *p);
 /* 1 if the date jd0 + t/86400 is inside IGRF-14 or the field model needs no date (field_model 1
- * or 3); else 0 with the reason into why, naming jd0 + t and the valid range. */
-int torque_date_ok(const torque_params_t *p, double t, const char *what, char *why, size_t n);
+ * or 3); else 0 with the reason into why (if not NULL): "jd0 + t (t = <t> s): ..." and the range. */
+int torque_date_ok(const torque_params_t *p, double t, char *why, size_t n);
 /* For check_experiment: the dates of the start and stop time (field_model 2), sky parameters at
  * sky in c->s; logged with fmi2Error. */
 int torque_experiment_errors(fmu_t *c, int sky);

@@ -66,9 +66,8 @@ static void refresh(fmu_t *c)
     c->dirty = 0;
     if (!c->params_valid) return;
     double t = s->t;
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE], what[80];
-    snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t, rt));
-    if (!torque_date_ok(&c->tp, t, what, why, sizeof why)) { /* IGRF-14 has no field then */
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
+    if (!torque_date_ok(&c->tp, t, why, sizeof why)) { /* IGRF-14 has no field then */
         reject(c, why);
         return;
     }
@@ -123,12 +122,9 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
     /* The torque at the step's start, for the inputs given: non-finite is a Discard; so is a
      * step to a date that IGRF-14 does not cover. */
     refresh(c);
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE], what[80];
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
     if (!input_problem(&c->s, why, sizeof why) && c->input_error[0]) snprintf(why, sizeof why, "%s", c->input_error);
-    if (!why[0] && c->params_valid) {
-        snprintf(what, sizeof what, "jd0 + t (t = %s s)", py_repr(t + h, rt));
-        torque_date_ok(&c->tp, t + h, what, why, sizeof why);
-    }
+    if (!why[0] && c->params_valid) torque_date_ok(&c->tp, t + h, why, sizeof why);
     if (why[0]) {
         fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
         return fmi2Discard;

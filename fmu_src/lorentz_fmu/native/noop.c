@@ -24,5 +24,5 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
 
 const fmu_unit_t FMU_UNIT = {
     MODEL_IDENTIFIER, MODEL_GUID, KIND_NOOP, NOOP_NVARS, NOOP_VARIABLES, 0, check_parameters, NULL,
-    changed,          refresh,    do_step,   NULL,
+    changed,          refresh,    do_step,   NULL,       NULL,
 };

@@ -83,5 +83,5 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
 
 const fmu_unit_t FMU_UNIT = {
     MODEL_IDENTIFIER, MODEL_GUID, KIND_RIGID_BODY_ATTITUDE, RBA_NVARS, RBA_VARIABLES, 1, check_parameters, start,
-    changed,          refresh,    do_step,                  NULL,
+    changed,          refresh,    do_step,                  NULL,  NULL,
 };
