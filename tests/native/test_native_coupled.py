@@ -67,8 +67,17 @@ def test_charged_spacecraft_matches_the_monolithic_reference(model, native_space
     assert torque_effect_error(got[-1], ref[-1], free_row) <= EFFECT_TOL
 
 
-def test_charged_spacecraft_torque_outputs_are_the_torque_units(native_spacecraft, native_torque):
-    params = {"Q": 0.3, "torque_model": 2, "cy": -0.1}
+@pytest.mark.parametrize(
+    "sky",
+    [
+        {},
+        # IGRF-14 with J2 at 2026-12-13T00:00Z, and the epoch's dipole at 1965-07-01T00:00Z
+        {"jd0": 2461387.5, "field_model": 2, "nmax": 13, "orbit_model": 2},
+        {"jd0": 2438942.5, "field_model": 3, "orbit_model": 2},
+    ],
+)
+def test_charged_spacecraft_torque_outputs_are_the_torque_units(sky, native_spacecraft, native_torque):
+    params = {"Q": 0.3, "torque_model": 2, "cy": -0.1, **sky}
     t, rows = run_spacecraft(native_spacecraft, 100.0, 10.0, params)
     outs = [v.name for v in lt.VARIABLES if v.causality == "output"]
     torque_params = {k: v for k, v in params.items() if k in {v.name for v in lt.VARIABLES}}

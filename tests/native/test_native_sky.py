@@ -182,6 +182,21 @@ def test_a_date_outside_igrf_is_an_error_at_initialization(fixture, jd0, request
             u.initialize(0.0, values={"jd0": jd0, "field_model": 1})
 
 
+def test_the_date_message_is_igrfs_for_random_dates_outside(native_torque):
+    rng = np.random.default_rng(1240)
+    dates = [
+        *rng.uniform(-2e6, JD_FIRST, 10),  # before 1900, also before the year 1 (no ISO text)
+        *rng.uniform(JD_LAST, 6e6, 10),  # after 2030, also after the year 9999
+        *(JD_FIRST - 10 ** -rng.uniform(0, 9, 5)),  # just outside: the ISO text rounds to the ms
+        *(JD_LAST + 10 ** -rng.uniform(0, 9, 5)),
+    ]
+    for jd0 in map(float, dates):
+        with FmuUnit(native_torque, "u") as u:
+            with pytest.raises(FMICallException):
+                u.initialize(0.0, values={"jd0": jd0, "field_model": 2})
+            assert check_jd_message(jd0, "jd0") in [m.message for m in u.problems()]
+
+
 @pytest.mark.parametrize("fixture", ["native_torque", "native_spacecraft"])
 def test_the_stop_time_and_a_step_past_2030_under_igrf(fixture, request):
     fmu = request.getfixturevalue(fixture)
