@@ -173,7 +173,7 @@ def test_a_date_outside_igrf_is_an_error_at_initialization(fixture, jd0, request
                 u.initialize(0.0, values={"jd0": jd0, "field_model": field_model})
             messages = [m.message for m in u.problems() if m.status == ERROR]
             if math.isfinite(jd0):
-                expected = check_jd_message(jd0, "jd0")
+                expected = "parameter " + check_jd_message(jd0, "jd0")  # as parameter_errors() says it
             else:  # the range check of every parameter comes first
                 expected = "parameter jd0 = inf d is not finite"
             assert any(m.startswith(expected) for m in messages), messages
@@ -194,7 +194,7 @@ def test_the_date_message_is_igrfs_for_random_dates_outside(native_torque):
         with FmuUnit(native_torque, "u") as u:
             with pytest.raises(FMICallException):
                 u.initialize(0.0, values={"jd0": jd0, "field_model": 2})
-            assert check_jd_message(jd0, "jd0") in [m.message for m in u.problems()]
+            assert "parameter " + check_jd_message(jd0, "jd0") in [m.message for m in u.problems()]
 
 
 @pytest.mark.parametrize("fixture", ["native_torque", "native_spacecraft"])
@@ -212,7 +212,10 @@ def test_the_stop_time_and_a_step_past_2030_under_igrf(fixture, request):
         assert u.do_step(10.0, 10.0) == OK
         assert u.do_step(20.0, 10.0) == DISCARD
         reason = check_jd_message(jd0 + 30.0 / 86400.0, "jd0 + t (t = 30.0 s)")
-        assert any(m.status == DISCARD and reason in m.message for m in u.problems()), u.problems()
+        discards = [m.message for m in u.problems() if m.status == DISCARD]
+        assert any(m.startswith(f"doStep at t = 20.0 s, h = 10.0 s discarded: {reason}") for m in discards), (
+            discards
+        )
         assert u.do_step(20.0, 5.0) == OK  # the unit stayed at t = 20 s; 2030-01-01 itself is valid
     with FmuUnit(fmu, "u") as u:  # the epoch's dipole holds at any later time
         u.initialize(0.0, values={"jd0": jd0, "field_model": 3})

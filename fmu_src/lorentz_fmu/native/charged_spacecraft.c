@@ -97,7 +97,9 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
     update_params(c);
     char why[400];
     if (c->params_valid && !torque_date_ok(&c->tp, t + h, why, sizeof why)) { /* the stages reach t + h */
-        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s; the state is unchanged", py_repr(t, rt), why);
+        char rh[PY_REPR_SIZE];
+        fmu_log(c, fmi2Discard, "doStep at t = %s s, h = %s s discarded: %s; the state is unchanged", py_repr(t, rt),
+                py_repr(h, rh), why);
         return fmi2Discard;
     }
     coupled_t k = {&c->tp, &s->r[A0 + RBA_Ix]};

@@ -92,7 +92,8 @@ static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t 
 /* compile-time check: the parameters are a..cz, then jd0..orbit_model (a negative size if not) */
 typedef char lt_parameter_layout_check[(LT_N_FIRST + SKY_N == LT_N_PARAMETERS && SKY_N == 4) ? 1 : -1];
 
-/* sky.check_sky_parameters: the same checks and messages. */
+/* sky.check_sky_parameters: the same checks and messages, after "parameter " as the Python
+ * unit's parameter_errors() writes them. */
 static int sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int sky)
 {
     static const char *const FIELD_MODELS = "{1: 'tilted dipole (report)', 2: 'IGRF-14', 3: 'IGRF-14 centred dipole "
@@ -100,20 +101,20 @@ static int sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int sky)
     static const char *const ORBIT_MODELS = "{1: 'Kepler', 2: 'Kepler with J2 secular drift'}";
     int fm = s->i[sky + SKY_FIELD_MODEL], om = s->i[sky + SKY_ORBIT_MODEL], nmax = s->i[sky + SKY_NMAX];
     if (fm < 1 || fm > 3) {
-        fmu_log(c, fmi2Error, "field_model = %d is outside the valid range 1-3 (%s)", fm, FIELD_MODELS);
+        fmu_log(c, fmi2Error, "parameter field_model = %d is outside the valid range 1-3 (%s)", fm, FIELD_MODELS);
         return 1;
     }
     if (om < 1 || om > 2) {
-        fmu_log(c, fmi2Error, "orbit_model = %d is outside the valid range 1-2 (%s)", om, ORBIT_MODELS);
+        fmu_log(c, fmi2Error, "parameter orbit_model = %d is outside the valid range 1-2 (%s)", om, ORBIT_MODELS);
         return 1;
     }
     if (nmax < 1 || nmax > IGRF_NMAX) {
-        fmu_log(c, fmi2Error, "nmax = %d is outside the valid range 1-%d", nmax, IGRF_NMAX);
+        fmu_log(c, fmi2Error, "parameter nmax = %d is outside the valid range 1-%d", nmax, IGRF_NMAX);
         return 1;
     }
     char why[300];
     if (fm != 1 && !sky_jd_ok(s->r[sky + SKY_JD0], "jd0", why, sizeof why)) {
-        fmu_log(c, fmi2Error, "%s", why);
+        fmu_log(c, fmi2Error, "parameter %s", why);
         return 1;
     }
     return 0;

@@ -120,13 +120,16 @@ static void refresh(fmu_t *c)
 static fmi2Status do_step(fmu_t *c, double t, double h)
 {
     /* The torque at the step's start, for the inputs given: non-finite is a Discard; so is a
-     * step to a date that IGRF-14 does not cover. */
+     * step to a date that IGRF-14 does not cover (the outputs at t + h would need it). */
     refresh(c);
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
-    if (!input_problem(&c->s, why, sizeof why) && c->input_error[0]) snprintf(why, sizeof why, "%s", c->input_error);
-    if (!why[0] && c->params_valid) torque_date_ok(&c->tp, t + h, why, sizeof why);
-    if (why[0]) {
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE], rh[PY_REPR_SIZE];
+    if (input_problem(&c->s, why, sizeof why) || c->input_error[0]) {
+        if (!why[0]) snprintf(why, sizeof why, "%s", c->input_error);
         fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
+        return fmi2Discard;
+    }
+    if (c->params_valid && !torque_date_ok(&c->tp, t + h, why, sizeof why)) {
+        fmu_log(c, fmi2Discard, "doStep at t = %s s, h = %s s discarded: %s", py_repr(t, rt), py_repr(h, rh), why);
         return fmi2Discard;
     }
     return fmi2OK;
