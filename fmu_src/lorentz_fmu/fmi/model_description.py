@@ -39,8 +39,8 @@ def _unit_definitions(variables: list[Var]) -> ET.Element:
     for name in used:
         unit = ET.SubElement(defs, "Unit", name=name)
         base = {k: str(e) for k, e in UNITS[name].items()}
-        if name in UNIT_FACTORS:
-            base["factor"] = f"{UNIT_FACTORS[name]:.17g}"  # 86400 for d
+        if name in UNIT_FACTORS:  # e.g. d: factor="86400" (%.17g: an integral factor without ".0")
+            base["factor"] = f"{UNIT_FACTORS[name]:.17g}"
         ET.SubElement(unit, "BaseUnit", base)
         if name in DISPLAY_UNITS:
             disp, factor = DISPLAY_UNITS[name]

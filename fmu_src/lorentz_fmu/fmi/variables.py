@@ -15,6 +15,7 @@ DEG_PER_RAD = 180.0 / math.pi
 UNITS: dict[str, dict[str, int]] = {
     "1": {},
     "s": {"s": 1},
+    "d": {"s": 1},  # the day, 86400 s (UNIT_FACTORS): Julian dates
     "m": {"m": 1},
     "m/s": {"m": 1, "s": -1},
     "m3/s2": {"m": 3, "s": -2},
@@ -28,9 +29,9 @@ UNITS: dict[str, dict[str, int]] = {
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2": {"kg": 1, "m": 2},
-    "d": {"s": 1},
 }
-# unit name -> BaseUnit factor, SI value = factor * value (units that are not SI-coherent)
+# unit name -> BaseUnit factor, for units that are not coherent SI: value in SI = factor * value
+# (FMI 2.0 BaseUnit; offset 0). Every other unit has factor 1.
 UNIT_FACTORS: dict[str, float] = {"d": 86400.0}
 # unit name -> (display unit, factor) with display value = factor * value (FMI 2.0 DisplayUnit)
 DISPLAY_UNITS: dict[str, tuple[str, float]] = {

@@ -22,6 +22,7 @@ Q0 = (0.0, 0.0, 0.0, 1.0)  # 1, initial attitude quaternion, scalar last
 D_SHELL = 1.0  # m, diameter d of the charged cylindrical shell
 H_SHELL = 1.45  # m, length h of the shell
 CHARGE = 1e-6  # C, a realistic charge (studies of the torque's effect raise it on purpose)
+JD0 = 2451545.0  # d, Julian date (UTC) of t = 0: J2000.0 (used by field_model 2 and 3 only)
 PERIOD = 5989.0  # s, orbital period (2π sqrt(a³/μ) = 5988.6 s)
 
 
@@ -49,8 +50,9 @@ class TorqueParameters:
     cx: float = 0.0  # m, charge centre offset, body x (model 2)
     cy: float = 0.0  # m
     cz: float = 0.0  # m
-    jd0: float = 2451545.0  # d, Julian date (UTC) of t = 0
-    field_model: int = 1  # 1: the report's tilted dipole; 2: IGRF-14; 3: IGRF-14's centred dipole of jd0
+    # The real sky (issue 12); the defaults keep the report's dipole and Kepler orbit.
+    jd0: float = JD0  # d, Julian date (UTC) of t = 0
+    field_model: int = 1  # 1: the report's dipole; 2: IGRF-14 to degree nmax; 3: IGRF-14's dipole of jd0
     nmax: int = 13  # degree of the IGRF-14 expansion (field_model 2)
     orbit_model: int = 1  # 1: Kepler; 2: Kepler with J2's secular drift
 
