@@ -4,6 +4,7 @@ orbit_j2.py: the reference implementation), not against the pythonfmu unit. The 
 Python operation order, so most outputs are bit-identical; the tolerances say where round-off may
 differ."""
 
+import functools
 import math
 import shutil
 import subprocess
@@ -24,7 +25,13 @@ from lorentz_fmu.physics.vec import matvec, norm, tmatvec
 from lorentz_fmu.units import DISCARD, ERROR, OK, FmuUnit
 from lorentz_fmu.verification.accuracy import torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
-from test_native_agreement import random_torque_inputs, random_torque_parameters
+from test_native_agreement import (
+    TORQUE_OUTPUTS,
+    assert_agree,
+    random_torque_inputs,
+    random_torque_parameters,
+    run_torque,
+)
 from test_native_coupled import PHASE_REL_TOL, RATE_REL_TOL, run_spacecraft
 from test_native_host import compile_c
 
@@ -155,6 +162,61 @@ def test_field_model_1_and_orbit_model_1_are_unchanged_bit_for_bit(native_torque
         native_legacy, _ = run_both(native_torque, legacy, np.random.default_rng(0))
         native_again, _ = run_both(native_torque, params, np.random.default_rng(0))
         assert np.array_equal(native_legacy, native_again)
+
+
+@functools.cache
+def python_unit_has_the_sky(torque_fmu: Path) -> bool:
+    """Whether the pythonfmu unit wires field_model (branch wip-sky1): its epoch's dipole moves B."""
+    fields = []
+    for values in ({}, {"jd0": EPOCH, "field_model": 3}):
+        with FmuUnit(torque_fmu, "probe") as u:
+            u.initialize(0.0, values=values)
+            fields.append(u.get(["BX", "BY", "BZ"]))
+    return fields[0] != fields[1]
+
+
+@pytest.mark.parametrize(("field_model", "orbit_model"), [(2, 1), (2, 2), (3, 2)])
+def test_the_native_and_the_pythonfmu_unit_agree_under_the_real_sky(
+    field_model, orbit_model, native_torque, torque_fmu
+):
+    if not python_unit_has_the_sky(torque_fmu):
+        pytest.skip("the pythonfmu unit does not wire jd0, field_model, orbit_model yet (wip-sky1)")
+    rng = np.random.default_rng(1250 + 10 * field_model + orbit_model)
+    for _ in range(2):
+        params = random_sky_parameters(rng, field_model, orbit_model)
+        times = np.concatenate([[0.0], np.cumsum(rng.uniform(1.0, 7200.0, size=6))])
+        inputs = [random_torque_inputs(rng) for _ in range(len(times) - 1)]
+        native = run_torque(native_torque, params, inputs, times)
+        python = run_torque(torque_fmu, params, inputs, times)
+        assert_agree(native, python, TORQUE_OUTPUTS)
+
+
+def date_messages(fmu, start: float, stop: float | None, jd0: float) -> list[str]:
+    """What a unit logs (Error, Discard) for a date outside IGRF-14 at initialization or in a step."""
+    with FmuUnit(fmu, "u") as u:
+        try:
+            u.initialize(start, stop_time=stop, values={"jd0": jd0, "field_model": 2})
+            while u.do_step(start, 10.0) == OK:
+                start += 10.0
+        except FMICallException:
+            pass
+        prefix = "fmi2ExitInitializationMode: "  # the pythonfmu guard names the call
+        return [m.message.removeprefix(prefix) for m in u.problems() if m.status in (DISCARD, ERROR)]
+
+
+def test_the_date_messages_are_the_pythonfmu_units(native_torque, torque_fmu):
+    if not python_unit_has_the_sky(torque_fmu):
+        pytest.skip("the pythonfmu unit does not wire jd0, field_model, orbit_model yet (wip-sky1)")
+    near_end = JD_LAST - 25.0 / 86400.0
+    for start, stop, jd0 in [
+        (0.0, None, JD_LAST + 1.0),
+        (0.0, 30.0, near_end),
+        (-1e13, None, EPOCH),
+        (0.0, None, near_end),
+    ]:
+        native = date_messages(native_torque, start, stop, jd0)
+        python = [m for m in date_messages(torque_fmu, start, stop, jd0) if "py exception" not in m]
+        assert native and native == python
 
 
 def check_jd_message(jd: float, what: str) -> str:
