@@ -57,12 +57,16 @@ class NativeBuildError(RuntimeError):
 
 
 def _charged_spacecraft_variables() -> list[Var]:
-    torque_params = [v for v in lt.VARIABLES if v.causality == "parameter"]
+    # The torque parameters appended after the torque unit's outputs (jd0, field_model, nmax,
+    # orbit_model) are appended here too, so the value references of the others do not change.
+    first_input = next(i for i, v in enumerate(lt.VARIABLES) if v.causality == "input")
+    torque_params = [v for v in lt.VARIABLES[:first_input] if v.causality == "parameter"]
+    appended_params = [v for v in lt.VARIABLES[first_input:] if v.causality == "parameter"]
     attitude_params = [v for v in rba.VARIABLES if v.causality == "parameter"]
     attitude_outputs = [v for v in rba.VARIABLES if v.causality == "output"]
     q0 = ("q1_0", "q2_0", "q3_0", "q4_0")
     w0 = ("wx_0", "wy_0", "wz_0")
-    torque_param_names = {v.name for v in torque_params}
+    torque_param_names = {v.name for v in (*torque_params, *appended_params)}
     # The torque unit's inputs q, w are the attitude state here: at initialization, its start values.
     start_of = dict(zip(("q1", "q2", "q3", "q4", "wx", "wy", "wz"), (*q0, *w0), strict=True))
     torque_outputs = []
@@ -72,7 +76,7 @@ def _charged_spacecraft_variables() -> list[Var]:
         torque_outputs.append(replace(v, depends=(), init_depends=tuple(init)))
     attitude_outputs = [replace(v, depends=()) for v in attitude_outputs]
     n_steps = next(v for v in rba.VARIABLES if v.name == "n_steps")
-    return [*torque_params, *attitude_params, *attitude_outputs, *torque_outputs, n_steps]
+    return [*torque_params, *attitude_params, *attitude_outputs, *torque_outputs, n_steps, *appended_params]
 
 
 CS_VARIABLES = _charged_spacecraft_variables()

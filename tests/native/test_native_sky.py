@@ -329,3 +329,18 @@ def test_sky_session_under_valgrind_has_no_invalid_access_and_no_leak(model, nat
     assert "All heap blocks were freed" in proc.stderr or "definitely lost: 0 bytes" in proc.stderr
     assert 1e-6 < float(proc.stdout) < 1e-4  # T, |B| at the orbit: tens of microtesla
     assert "outside IGRF's valid range 1900-01-01 to 2030-01-01" in proc.stderr
+
+
+def test_the_sky_parameters_are_appended_and_no_value_reference_moves(native_torque, native_spacecraft):
+    sky_names = ["jd0", "field_model", "nmax", "orbit_model"]
+    # the value references of the release before issue 12 (LorentzTorque: 46 variables;
+    # ChargedSpacecraft: 65, torque parameters, attitude parameters, outputs, n_steps)
+    before = {
+        native_torque: {"a": 0, "cz": 17, "q1": 18, "Mx": 25, "r": 45},
+        native_spacecraft: {"a": 0, "cz": 17, "Ix": 18, "max_steps": 31, "q1": 32, "Mx": 43, "n_steps": 64},
+    }
+    for fmu, anchors in before.items():
+        vr = {v.name: v.valueReference for v in read_model_description(str(fmu)).modelVariables}
+        n_old = max(anchors.values()) + 1
+        assert {k: vr[k] for k in anchors} == anchors
+        assert [vr[n] for n in sky_names] == list(range(n_old, n_old + 4))

@@ -11,7 +11,7 @@
 
 #define FMU_MAX_VARS 80
 #define FMU_STATE_MAGIC 0x534e5a4cu /* "LZNS" */
-#define FMU_STATE_VERSION 1u
+#define FMU_STATE_VERSION 2u /* 2: the torque units' sky parameters (issue 12) */
 
 enum { FMU_REAL = 0, FMU_INTEGER = 1 };
 enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
