@@ -1,6 +1,7 @@
 /* LorentzTorque, native: orbit (Kepler, optionally with J2's drift), geomagnetic field (tilted
- * dipole, IGRF-14 or its centred dipole at jd0) and the electric torque, as fmi/lorentz_torque.py. Direct feedthrough: the outputs are evaluated when read, from the
- * unit's time, parameters and inputs; after doStep(t, h) they belong to t + h. */
+ * dipole, IGRF-14 or its centred dipole at jd0) and the electric torque, as fmi/lorentz_torque.py.
+ * Direct feedthrough: the outputs are evaluated when read, from the unit's time, parameters and
+ * inputs; after doStep(t, h) they belong to t + h. */
 #include <math.h>
 #include <stdio.h>
 #include <string.h>
