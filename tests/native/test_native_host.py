@@ -11,41 +11,21 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
+from c_hosting import HOST_CASES, HOST_SOURCE, compile_c
 from fmpy import read_model_description
-from lorentz_fmu.units import OK, FmuUnit
+from lorentz_fmu.cosim.instance import OK, FmuInstance
 
 HERE = Path(__file__).resolve().parent
 HEADERS = Path(fmpy.__file__).parent / "c-code"
 HOST_REL_TOL = 1e-12  # 1, of each column's largest magnitude: the same arithmetic in both builds
 
 
-def compile_c(source: Path, exe: Path) -> Path:
-    cc = shutil.which("cc") or shutil.which("gcc")
-    if cc is None:
-        pytest.skip("no C compiler")
-    subprocess.run(
-        [cc, "-O1", "-Wall", "-Werror", "-o", str(exe), str(source), f"-I{HEADERS}", "-ldl"], check=True
-    )
-    return exe
-
-
-CASES = {
-    "LorentzTorque": (
-        {"Q": 1.0, "q1": 0.1, "q2": -0.2, "q3": 0.3, "q4": math.sqrt(0.86), "wx": 0.1, "wz": 3.0},
-        ["Mx", "My", "Mz", "MX", "MY", "MZ", "B", "X", "Y", "Z", "f"],
-        10.0,
-    ),
-    "RigidBodyAttitude": (
-        {"MX": 1e-3, "Mz": 2e-3},
-        ["q1", "q2", "q3", "q4", "wx", "wy", "wz", "HX", "T_rot"],
-        0.1,
-    ),
-}
+CASES = HOST_CASES
 
 
 @pytest.mark.parametrize("model", sorted(CASES))
 def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_dir, tmp_path):
-    host = compile_c(HERE.parent / "interop" / "host" / "host.c", tmp_path / "host")
+    host = compile_c(HOST_SOURCE, tmp_path / "host")
     values, outputs, step = CASES[model]
     fmu = native_dir / f"{model}.fmu"
     md = read_model_description(str(fmu))
@@ -66,7 +46,7 @@ def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_d
     assert proc.returncode == 0, proc.stderr[-3000:]
     c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
     # the reference: the pythonfmu build of the same unit, through fmpy
-    with FmuUnit(fmu_dir / f"{model}.fmu", model) as u:
+    with FmuInstance(fmu_dir / f"{model}.fmu", model) as u:
         u.initialize(0.0, values=values)
         rows = [[0.0, *u.get(outputs)]]
         for k in range(100):
@@ -134,7 +114,7 @@ def test_a_copy_compiled_from_its_own_sources_runs_and_agrees(native_torque, tmp
     values, outputs, step = CASES["LorentzTorque"]
 
     def run(fmu):
-        with FmuUnit(fmu, "t") as u:
+        with FmuInstance(fmu, "t") as u:
             u.initialize(0.0, values=values)
             rows = [u.get(outputs)]
             for k in range(20):

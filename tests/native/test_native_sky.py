@@ -13,8 +13,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from c_hosting import compile_c
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
+from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, FmuInstance
 from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.physics import epoch, igrf, orbit_j2, sky
 from lorentz_fmu.physics.attitude import dcm
@@ -22,7 +24,6 @@ from lorentz_fmu.physics.orbit import Elements, initial_mean_anomaly
 from lorentz_fmu.physics.reference import TorqueParameters
 from lorentz_fmu.physics.torque import charge_moment_torque, report_torque
 from lorentz_fmu.physics.vec import matvec, norm, tmatvec
-from lorentz_fmu.units import DISCARD, ERROR, OK, FmuUnit
 from lorentz_fmu.verification.accuracy import torque_effect_error
 from lorentz_fmu.verification.monolithic import STATE, simulate_monolithic
 from test_native_agreement import (
@@ -33,7 +34,6 @@ from test_native_agreement import (
     run_torque,
 )
 from test_native_coupled import PHASE_REL_TOL, RATE_REL_TOL, run_spacecraft
-from test_native_host import compile_c
 
 HERE = Path(__file__).resolve().parent
 OUTPUTS = [v.name for v in lt.VARIABLES if v.causality == "output"]
@@ -86,7 +86,7 @@ def random_sky_parameters(rng: np.random.Generator, field_model: int, orbit_mode
 def run_both(fmu, params: dict, rng: np.random.Generator, n: int = 12) -> tuple[np.ndarray, np.ndarray]:
     """(native rows, reference rows) of OUTPUTS at n random communication points (up to a day)."""
     native, ref = [], []
-    with FmuUnit(fmu, "torque") as u:
+    with FmuInstance(fmu, "torque") as u:
         u.initialize(0.0, values=params)
         t = 0.0
         for _ in range(n):
@@ -169,7 +169,7 @@ def python_unit_has_the_sky(torque_fmu: Path) -> bool:
     """Whether the pythonfmu unit wires field_model (branch wip-sky1): its epoch's dipole moves B."""
     fields = []
     for values in ({}, {"jd0": EPOCH, "field_model": 3}):
-        with FmuUnit(torque_fmu, "probe") as u:
+        with FmuInstance(torque_fmu, "probe") as u:
             u.initialize(0.0, values=values)
             fields.append(u.get(["BX", "BY", "BZ"]))
     return fields[0] != fields[1]
@@ -193,7 +193,7 @@ def test_the_native_and_the_pythonfmu_unit_agree_under_the_real_sky(
 
 def date_messages(fmu, start: float, stop: float | None, jd0: float) -> list[str]:
     """What a unit logs (Error, Discard) for a date outside IGRF-14 at initialization or in a step."""
-    with FmuUnit(fmu, "u") as u:
+    with FmuInstance(fmu, "u") as u:
         try:
             u.initialize(start, stop_time=stop, values={"jd0": jd0, "field_model": 2})
             while u.do_step(start, 10.0) == OK:
@@ -230,7 +230,7 @@ def check_jd_message(jd: float, what: str) -> str:
 def test_a_date_outside_igrf_is_an_error_at_initialization(fixture, jd0, request):
     fmu = request.getfixturevalue(fixture)
     for field_model in (2, 3):
-        with FmuUnit(fmu, "u") as u:
+        with FmuInstance(fmu, "u") as u:
             with pytest.raises(FMICallException):
                 u.initialize(0.0, values={"jd0": jd0, "field_model": field_model})
             messages = [m.message for m in u.problems() if m.status == ERROR]
@@ -239,7 +239,7 @@ def test_a_date_outside_igrf_is_an_error_at_initialization(fixture, jd0, request
             else:  # the range check of every parameter comes first
                 expected = "parameter jd0 = inf d is not finite"
             assert any(m.startswith(expected) for m in messages), messages
-    with FmuUnit(fmu, "u") as u:  # the report's dipole needs no date
+    with FmuInstance(fmu, "u") as u:  # the report's dipole needs no date
         if math.isfinite(jd0):
             u.initialize(0.0, values={"jd0": jd0, "field_model": 1})
 
@@ -253,7 +253,7 @@ def test_the_date_message_is_igrfs_for_random_dates_outside(native_torque):
         *(JD_LAST + 10 ** -rng.uniform(0, 9, 5)),
     ]
     for jd0 in map(float, dates):
-        with FmuUnit(native_torque, "u") as u:
+        with FmuInstance(native_torque, "u") as u:
             with pytest.raises(FMICallException):
                 u.initialize(0.0, values={"jd0": jd0, "field_model": 2})
             assert "parameter " + check_jd_message(jd0, "jd0") in [m.message for m in u.problems()]
@@ -263,12 +263,12 @@ def test_the_date_message_is_igrfs_for_random_dates_outside(native_torque):
 def test_the_stop_time_and_a_step_past_2030_under_igrf(fixture, request):
     fmu = request.getfixturevalue(fixture)
     jd0 = JD_LAST - 25.0 / 86400.0  # 25 s before 2030-01-01
-    with FmuUnit(fmu, "u") as u:
+    with FmuInstance(fmu, "u") as u:
         with pytest.raises(FMICallException):
             u.initialize(0.0, stop_time=30.0, values={"jd0": jd0, "field_model": 2})
         expected = check_jd_message(jd0 + 30.0 / 86400.0, "jd0 + stopTime (stopTime = 30.0 s)")
         assert expected in [m.message for m in u.problems()]
-    with FmuUnit(fmu, "u") as u:
+    with FmuInstance(fmu, "u") as u:
         u.initialize(0.0, stop_time=20.0, values={"jd0": jd0, "field_model": 2, "orbit_model": 2})
         assert u.do_step(0.0, 10.0) == OK
         assert u.do_step(10.0, 10.0) == OK
@@ -279,7 +279,7 @@ def test_the_stop_time_and_a_step_past_2030_under_igrf(fixture, request):
             discards
         )
         assert u.do_step(20.0, 5.0) == OK  # the unit stayed at t = 20 s; 2030-01-01 itself is valid
-    with FmuUnit(fmu, "u") as u:  # the epoch's dipole holds at any later time
+    with FmuInstance(fmu, "u") as u:  # the epoch's dipole holds at any later time
         u.initialize(0.0, values={"jd0": jd0, "field_model": 3})
         assert u.do_step(0.0, 3600.0) == OK
 
@@ -295,13 +295,13 @@ def test_charged_spacecraft_under_igrf_and_j2_matches_the_monolithic_reference(n
         return (m["Mx"], m["My"], m["Mz"])
 
     mono = simulate_monolithic(t, torque=torque)
-    ref = np.column_stack([mono[n] for n in STATE])
+    ref = np.column_stack([mono[f"attitude.{n}"] for n in STATE])
     got = rows[:, :7]
     wz = abs(ref[0, 6])
     assert np.abs(got[:, :4] - ref[:, :4]).max() <= PHASE_REL_TOL * wz * stop
     assert np.abs(got[:, 4:] - ref[:, 4:]).max() <= RATE_REL_TOL * np.abs(ref[:, 4:]).max()
     free = simulate_monolithic(t[[0, -1]], {"Q": 0.0})
-    free_row = np.array([free[n][-1] for n in STATE])
+    free_row = np.array([free[f"attitude.{n}"][-1] for n in STATE])
     # the torque changes the state measurably, and the native unit follows that change to 1e-6
     assert torque_effect_error(got[-1], ref[-1], free_row) <= 1e-6
     # IGRF, not the dipole: the same run with the report's dipole ends elsewhere
