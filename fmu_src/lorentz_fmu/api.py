@@ -36,6 +36,7 @@ from .cosim import (
     coupling,
 )
 from .cosim import simulate as _simulate
+from .fmi import MODEL_IDENTIFIERS as PYTHON_MODELS
 from .scenario import NATIVE_SUBDIR, Scenario, ScenarioError, apply_overrides, validate
 
 __all__ = [
@@ -59,7 +60,7 @@ __all__ = [
 
 StartValues = Mapping[str, float | int | bool]
 Progress = Callable[[int, int], None]
-PROJECT_MODELS = ("LorentzTorque", "RigidBodyAttitude")  # the FMUs `lorentz-fmu build` writes
+PROJECT_MODELS = PYTHON_MODELS  # the FMUs `lorentz-fmu build` writes, in both builds
 
 
 def split_start_values(

@@ -38,6 +38,7 @@ except ImportError:  # Windows: builds stay atomic, but concurrent ones are not 
     fcntl = None
 
 from . import __version__
+from .fmi import SLAVE_MODULES
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 DEFAULT_OUT = Path("build")
@@ -52,11 +53,9 @@ class FmuTarget:
 
 
 # Every unit of the project; `lorentz-fmu build` builds them all.
-FMU_TARGETS: tuple[FmuTarget, ...] = (
-    FmuTarget("fmi.lorentz_torque", "LorentzTorque"),
-    FmuTarget("fmi.rigid_body_attitude", "RigidBodyAttitude"),
+FMU_TARGETS: tuple[FmuTarget, ...] = tuple(
+    FmuTarget(f"fmi.{module}", model) for model, module in SLAVE_MODULES.items()
 )
-MODEL_IDENTIFIERS_BUILT = tuple(u.model_identifier for u in FMU_TARGETS)
 SSP_NAME = "ChargedSpacecraft.ssp"  # = f"{ssp.SYSTEM}.ssp"; ssp imports numpy, this module does not
 WORK_PREFIX = ".lorentz-fmu-build-"  # private work folders inside the output folder
 

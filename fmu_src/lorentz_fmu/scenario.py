@@ -15,8 +15,8 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .build import MODEL_IDENTIFIERS_BUILT
 from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, check_result_size, coupling
+from .fmi import MODEL_IDENTIFIERS as PYTHON_MODELS
 from .physics.epoch import jd_from_iso
 
 if sys.version_info >= (3, 11):
@@ -27,7 +27,7 @@ else:  # pragma: no cover - Python 3.10
 # ChargedSpacecraft (the pair in one unit, the torque inside the integrator) exists in the
 # native build only; the other units in both.
 NATIVE_ONLY = ("ChargedSpacecraft",)
-MODEL_IDENTIFIERS = (*MODEL_IDENTIFIERS_BUILT, *NATIVE_ONLY)
+MODEL_IDENTIFIERS = (*PYTHON_MODELS, *NATIVE_ONLY)
 NATIVE_SUBDIR = "native"  # the native build's folder inside the build folder
 
 

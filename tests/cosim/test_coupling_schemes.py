@@ -57,7 +57,8 @@ def errors(units, scheme, frame, steps, stop):
         ("predictor-corrector", (0.2, 0.1, 0.05), (1.8, 2.2)),  # second order
     ],
 )
-@pytest.mark.parametrize("frame", ["body", "equatorial"])
+# The orders in the body frame take as long again; the default run checks the default frame.
+@pytest.mark.parametrize("frame", [pytest.param("body", marks=pytest.mark.slow), "equatorial"])
 def test_convergence_order_of_each_scheme(units, scheme, steps, order, frame):
     errs = errors(units, scheme, frame, steps, stop=300.0)
     slope = np.polyfit(np.log(steps), np.log(errs), 1)[0]

@@ -4,3 +4,8 @@ The slave modules import ``pythonfmu`` (bundled by pythonfmu into every FMU) and
 physics through relative imports, so that inside an FMU they use the copy of the
 physics bundled in ``resources/``, never a ``lorentz_fmu`` installed on the host.
 """
+
+# The pythonfmu units: model identifier -> slave module of this package. `lorentz-fmu build`
+# builds each; scenarios name them. The native build adds ChargedSpacecraft.
+SLAVE_MODULES = {"LorentzTorque": "lorentz_torque", "RigidBodyAttitude": "rigid_body_attitude"}
+MODEL_IDENTIFIERS = tuple(SLAVE_MODULES)
