@@ -103,22 +103,7 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
         return fmi2Discard;
     }
     coupled_t k = {&c->tp, &s->r[A0 + RBA_Ix]};
-    double y[8];
-    memcpy(y, s->y, sizeof y);
-    dop853_result_t res;
-    dop853_advance(rhs, &k, 7, t, y, t + h, s->h, s->r[A0 + RBA_rtol], s->r[A0 + RBA_atol],
-                   s->r[A0 + RBA_max_step], project_unit_quaternion, s->i[A0 + RBA_max_steps], &res);
-    int ok = res.ok;
-    for (int j = 0; j < 7; ++j) ok = ok && isfinite(y[j]);
-    if (!ok) {
-        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s; the state is unchanged", py_repr(t, rt),
-                res.ok ? "non-finite state" : res.message);
-        return fmi2Discard;
-    }
-    memcpy(s->y, y, sizeof y);
-    s->h = res.h;
-    s->steps += res.steps;
-    return fmi2OK;
+    return rigid_body_advance(c, rhs, &k, A0, t, h);
 }
 
 const fmu_unit_t FMU_UNIT = {

@@ -238,6 +238,28 @@ void rigid_body_outputs(const fmu_state_t *s, int base, double out[11])
     out[10] = kinetic_energy(y + 4, I);
 }
 
+fmi2Status rigid_body_advance(fmu_t *c, dop853_rhs_t rhs, void *ctx, int base, double t, double h)
+{
+    fmu_state_t *s = &c->s;
+    double y[8];
+    memcpy(y, s->y, sizeof y);
+    dop853_result_t res;
+    dop853_advance(rhs, ctx, 7, t, y, t + h, s->h, s->r[base + RBA_rtol], s->r[base + RBA_atol],
+                   s->r[base + RBA_max_step], project_unit_quaternion, s->i[base + RBA_max_steps], &res);
+    int ok = res.ok;
+    for (int k = 0; k < 7; ++k) ok = ok && isfinite(y[k]);
+    if (!ok) {
+        char rt[PY_REPR_SIZE];
+        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s; the state is unchanged", py_repr(t, rt),
+                res.ok ? "non-finite state" : res.message);
+        return fmi2Discard;
+    }
+    memcpy(s->y, y, sizeof y);
+    s->h = res.h;
+    s->steps += res.steps;
+    return fmi2OK;
+}
+
 void rigid_body_initial_state(fmu_t *c, int base)
 {
     fmu_state_t *s = &c->s;

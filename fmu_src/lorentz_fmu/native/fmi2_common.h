@@ -7,6 +7,7 @@
 #include <stdint.h>
 
 #include "fmi2Functions.h"
+#include "dop853.h"
 #include "physics.h"
 
 #define FMU_MAX_VARS 80
@@ -123,5 +124,9 @@ int torque_experiment_errors(fmu_t *c, int sky);
 void rigid_body_outputs(const fmu_state_t *s, int base, double out[11]);
 /* Initial state y from the parameters at base; logs if q0 is not normalized. */
 void rigid_body_initial_state(fmu_t *c, int base);
+/* One communication step [t, t + h] of the rigid body's state by DOP853 with the integrator
+ * parameters at base: the state, carried step size and step count change only if the step
+ * succeeds with a finite state; else fmi2Discard with the reason logged. */
+fmi2Status rigid_body_advance(fmu_t *c, dop853_rhs_t rhs, void *ctx, int base, double t, double h);
 
 #endif

@@ -63,22 +63,7 @@ static fmi2Status do_step(fmu_t *c, double t, double h)
         rb.dM_N[k] = s->r[INPUTS[9 + k]];
     }
     rb.t0 = t;
-    double y[8];
-    memcpy(y, s->y, sizeof y);
-    dop853_result_t res;
-    dop853_advance(rhs, &rb, 7, t, y, t + h, s->h, s->r[RBA_rtol], s->r[RBA_atol], s->r[RBA_max_step],
-                   project_unit_quaternion, s->i[RBA_max_steps], &res);
-    int ok = res.ok;
-    for (int k = 0; k < 7; ++k) ok = ok && isfinite(y[k]);
-    if (!ok) {
-        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s; the state is unchanged", py_repr(t, rt),
-                res.ok ? "non-finite state" : res.message);
-        return fmi2Discard;
-    }
-    memcpy(s->y, y, sizeof y);
-    s->h = res.h;
-    s->steps += res.steps;
-    return fmi2OK;
+    return rigid_body_advance(c, rhs, &rb, 0, t, h);
 }
 
 const fmu_unit_t FMU_UNIT = {
