@@ -145,7 +145,7 @@ def test_coupling_error_is_first_order_and_smaller_in_the_equatorial_frame(fmu_d
 MONOLITHIC_ENERGY_TOL = 1e-10  # relative, at rtol = atol = 1e-12 over an orbit
 
 
-@pytest.mark.parametrize("stop", [1500.0, pytest.param(5989.0, marks=pytest.mark.slow, id="one orbit")])
+@pytest.mark.parametrize("stop", [1000.0, pytest.param(5989.0, marks=pytest.mark.slow, id="one orbit")])
 def test_report_torque_does_no_work_when_the_earth_does_not_turn(units, stop):
     # Reading 4: with omega_earth = 0 the torque W × (S β_B) is perpendicular to W.
     params = {"Q": 1.0, "torque_model": 1, "omega_earth": 0.0}

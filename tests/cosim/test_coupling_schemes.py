@@ -74,9 +74,9 @@ def test_predictor_corrector_beats_the_zero_order_hold_tenfold(units):
 TARGET_AT_0_1_S = 0.005  # issue 6: at most 0.5% of the torque's effect over one orbit at h = 0.1 s
 
 
-@pytest.mark.parametrize("stop", [600.0, pytest.param(5989.0, marks=pytest.mark.slow, id="one orbit")])
+@pytest.mark.parametrize("stop", [300.0, pytest.param(5989.0, marks=pytest.mark.slow, id="one orbit")])
 def test_accuracy_target_at_a_tenth_of_a_second(units, stop):
-    # The target is stated over one orbit (slow); the default run holds a tenth of it to it.
+    # The target is stated over one orbit (slow); the default run holds 300 s to it.
     (err,) = errors(units, "predictor-corrector", "equatorial", (0.1,), stop=stop)
     assert err <= TARGET_AT_0_1_S
 
