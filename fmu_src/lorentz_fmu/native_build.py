@@ -273,6 +273,8 @@ def source_digest() -> str:
     tables (so the Python variable tables) and this builder."""
     h = hashlib.sha256()
     for p in sorted(NATIVE_DIR.glob("*.[ch]")):
+        if p.name in ENGINE_SOURCES:  # the co-simulation engine is no part of any FMU
+            continue
         h.update(p.name.encode() + b"\0" + p.read_bytes())
     for name, text in sorted(_generated_tables().items()):
         h.update(name.encode() + b"\0" + text.encode())
@@ -453,6 +455,34 @@ def build_noop(out_dir: Path | str) -> dict[str, Path]:
     digest = source_digest()
     torque, attitude = (build_unit(u, out_dir, digest) for u in NOOP_UNITS)
     return {"attitude": attitude, "torque": torque}
+
+
+ENGINE_SOURCES = ("master.c", "master.h")
+
+
+def build_engine(out_dir: Path | str = DEFAULT_OUT) -> Path:
+    """The native co-simulation engine (``native/master.c``, host side) compiled into
+    ``out_dir/lorentz_master-<digest>.so``, or the one already there; the digest of its
+    sources in the name, so a stale library is never loaded. NativeBuildError without a
+    C compiler."""
+    h = hashlib.sha256()
+    for name in ENGINE_SOURCES:
+        h.update(name.encode() + b"\0" + (NATIVE_DIR / name).read_bytes())
+    h.update(repr(CFLAGS).encode())
+    out = Path(out_dir) / f"lorentz_master-{h.hexdigest()[:16]}.so"
+    if out.is_file():
+        return out
+    cc = find_compiler()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp_name = tempfile.mkstemp(prefix=".lorentz_master.", suffix=".so", dir=out.parent)
+    os.close(fd)
+    cmd = [cc, *CFLAGS, "-o", tmp_name, str(NATIVE_DIR / "master.c")]
+    proc = subprocess.run(cmd, capture_output=True, text=True)
+    if proc.returncode != 0:
+        os.unlink(tmp_name)
+        raise NativeBuildError(f"compiling the native engine failed ({' '.join(cmd)}):\n{proc.stderr}")
+    os.replace(tmp_name, out)  # whole or not at all, also with a concurrent build
+    return out
 
 
 def native_is_current(out_dir: Path | str = DEFAULT_OUT) -> bool:
