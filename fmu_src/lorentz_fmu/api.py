@@ -94,6 +94,7 @@ def simulate(
     scheme: str = "auto",
     interrupt: SignalLatch | None = None,
     progress: Progress | None = None,
+    engine: str = "python",
 ) -> np.ndarray:
     """The result array of a fixed-step run from ``start_time`` to ``stop_time`` [s].
 
@@ -104,6 +105,8 @@ def simulate(
     connected output). ``algorithm``: one of ``ALGORITHMS``; ``scheme``: one of ``SCHEMES``
     or "auto". ``interrupt``: a :class:`SignalLatch` that ends the run at a step boundary
     (:class:`InterruptedRunError`); ``progress(k, n)`` is called after step k of n.
+    ``engine``: "python" (default), "native" (the C loop, bit-identical; native FMUs only)
+    or "auto" (native where every unit is a native FMU and a C compiler built the engine).
 
     A failing FMU raises :class:`CoSimulationError` (its ``result`` holds the rows so far).
     """
@@ -119,6 +122,7 @@ def simulate(
         scheme=scheme,
         progress=progress,
         interrupt=interrupt,
+        engine=engine,
     )
 
 
@@ -167,10 +171,14 @@ def prepare_scenario(sc: Scenario, *, build_dir: str | Path = "build", native: b
 
 
 def simulate_scenario(
-    sc: Scenario, *, interrupt: SignalLatch | None = None, progress: Progress | None = None
+    sc: Scenario,
+    *,
+    interrupt: SignalLatch | None = None,
+    progress: Progress | None = None,
+    engine: str = "python",
 ) -> np.ndarray:
     """The result array of a scenario as it stands (see :func:`simulate`)."""
-    return _simulate(progress=progress, interrupt=interrupt, **sc.run_kwargs())
+    return _simulate(progress=progress, interrupt=interrupt, engine=engine, **sc.run_kwargs())
 
 
 def run_scenario(
@@ -182,12 +190,13 @@ def run_scenario(
     output: Sequence[str] | None = None,
     native: bool = False,
     build_dir: str | Path = "build",
+    engine: str = "python",
 ) -> np.ndarray:
     """The result array of a TOML scenario or an .ssp package, as ``lorentz-fmu simulate``
     computes it (without writing files): ``stop_time``, ``step_size`` [s] and
     ``start_values`` (``{"torque.Q": 1.0}``) override the file; ``output`` adds recorded
     columns (``instance.variable``) to the file's; ``native`` runs the native
-    builds of the project's FMUs. A bad file or override raises :class:`ScenarioError`
+    builds of the project's FMUs; ``engine`` as in :func:`simulate`. A bad file or override raises :class:`ScenarioError`
     naming it."""
     sc = open_scenario(path, build_dir=build_dir)
     try:
@@ -203,7 +212,7 @@ def run_scenario(
         sc.outputs += [c for c in output or () if c not in sc.outputs]
         prepare_scenario(sc, build_dir=build_dir, native=native)
         validate(sc)
-        return simulate_scenario(sc)
+        return simulate_scenario(sc, engine=engine)
     finally:
         if sc.resources is not None:
             sc.resources.cleanup()  # type: ignore[attr-defined]

@@ -171,6 +171,12 @@ def _simulate(args: argparse.Namespace, sc) -> int:
             )
         sc.outputs += [c for c in plot_columns(torque, attitude) if c not in sc.outputs]
     scn.validate(sc)
+    from .cosim.engines.native import choose_engine
+
+    try:  # before the run: a pythonfmu unit under --engine native is a bad request
+        engine = choose_engine(args.engine, sc.units)
+    except ValueError as exc:
+        raise scn.ScenarioError(f"--engine {args.engine}: {exc}") from None
     out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}.csv")
     _check_output(out, "--out")
     if args.plot:
@@ -183,7 +189,7 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     # at the next step boundary and what it has is written.
     with SignalLatch((signal.SIGINT, signal.SIGTERM)) as latch:
         try:
-            result = simulate_scenario(sc, progress=progress, interrupt=latch)
+            result = simulate_scenario(sc, progress=progress, interrupt=latch, engine=engine)
         except CoSimulationError as exc:
             progress.close()
             write_csv(str(out), exc.result)
@@ -297,6 +303,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--native",
         action="store_true",
         help="run the native C build of the units (in <build-dir>/native, compiled if missing or stale)",
+    )
+    p_sim.add_argument(
+        "--engine",
+        choices=["python", "native", "auto"],
+        default="python",
+        help="the co-simulation loop: python (default), native (in C, bit-identical; native units "
+        "only, e.g. with --native) or auto (native when every unit is native)",
     )
     p_sim.set_defaults(func=_cmd_simulate)
     p_env = sub.add_parser("host-env", help="print what a non-Python FMI host needs to load the FMUs")

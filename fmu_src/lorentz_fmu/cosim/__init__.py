@@ -4,8 +4,9 @@
 - :mod:`.connections`: connections, and the coupling of this project's pair.
 - :mod:`.schemes`: hold, extrapolate, predictor-corrector.
 - :mod:`.master`: :class:`Master` and :func:`simulate` (the master's own keywords).
+- :mod:`.dispatch`: :func:`simulate` with ``engine`` (python, native, auto): what this exports.
 - :mod:`.errors`: how a run ends early.
-- :mod:`.engines`: other engines (libcosim) on the same result convention.
+- :mod:`.engines`: other engines (libcosim; the native C loop) on the same result convention.
 
 The public entry point with fmpy's keywords is :mod:`lorentz_fmu.api`.
 """
@@ -13,11 +14,14 @@ The public entry point with fmpy's keywords is :mod:`lorentz_fmu.api`.
 from .connections import FRAMES, STATE_OUTPUTS, Connection, coupling
 from .errors import CoSimulationError, InterruptedRunError, SignalLatch
 from .instance import STATUS, FmuInstance, LogRecord, RealBuffer
-from .master import ALGORITHMS, MAX_RESULT_BYTES, Master, check_result_size, result_rows, simulate
+from .dispatch import simulate
+from .engines.native import ENGINES
+from .master import ALGORITHMS, MAX_RESULT_BYTES, Master, check_result_size, result_rows
 from .schemes import SCHEMES
 
 __all__ = [
     "ALGORITHMS",
+    "ENGINES",
     "FRAMES",
     "MAX_RESULT_BYTES",
     "SCHEMES",

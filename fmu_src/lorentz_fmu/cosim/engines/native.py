@@ -173,7 +173,7 @@ def is_native_fmu(path: str | Path) -> bool:
 
 
 def choose_engine(engine: str, units: Mapping[str, str | Path]) -> str:
-    """"python" or "native" for ``engine`` (one of ENGINES); "auto" is native when every unit
+    """ "python" or "native" for ``engine`` (one of ENGINES); "auto" is native when every unit
     is a native FMU and the engine library is built or can be."""
     if engine not in ENGINES:
         raise ValueError(f"engine = {engine!r} is not one of {ENGINES}")
