@@ -196,8 +196,8 @@ def run_scenario(
     computes it (without writing files): ``stop_time``, ``step_size`` [s] and
     ``start_values`` (``{"torque.Q": 1.0}``) override the file; ``output`` adds recorded
     columns (``instance.variable``) to the file's; ``native`` runs the native
-    builds of the project's FMUs; ``engine`` as in :func:`simulate`. A bad file or override raises :class:`ScenarioError`
-    naming it."""
+    builds of the project's FMUs; ``engine`` as in :func:`simulate`. A bad file or
+    override raises :class:`ScenarioError` naming it."""
     sc = open_scenario(path, build_dir=build_dir)
     try:
         apply_overrides(sc, stop_time, step_size)

@@ -12,10 +12,10 @@ The public entry point with fmpy's keywords is :mod:`lorentz_fmu.api`.
 """
 
 from .connections import FRAMES, STATE_OUTPUTS, Connection, coupling
-from .errors import CoSimulationError, InterruptedRunError, SignalLatch
-from .instance import STATUS, FmuInstance, LogRecord, RealBuffer
 from .dispatch import simulate
 from .engines.native import ENGINES
+from .errors import CoSimulationError, InterruptedRunError, SignalLatch
+from .instance import STATUS, FmuInstance, LogRecord, RealBuffer
 from .master import ALGORITHMS, MAX_RESULT_BYTES, Master, check_result_size, result_rows
 from .schemes import SCHEMES
 
