@@ -2,15 +2,17 @@
 run (issue 11): reference spinner, Q = 1 C, one orbit; the yardstick is the monolithic
 scipy DOP853 reference at rtol = atol = 1e-10.
 
-- native pair, the driver's default coupling scheme, step 0.1 s: torque-effect error
-  (against the reference at rtol 1e-12) and wall time / the reference's;
+- native pair, the driver's default coupling scheme, step 0.1 s, under the native engine
+  (the co-simulation loop in C, bit-identical to the Python master): torque-effect error
+  (against the reference at rtol 1e-12) and wall time / the reference's; the same pair
+  under the Python master beside it;
 - the Python (pythonfmu) pair beside it (skip with --no-python: it takes a while);
 - ChargedSpacecraft: torque-effect error over the orbit, and the wall time of one
   simulated day (communication step 10 s) / the reference's time for one orbit, with
   the unit's integrator at the yardstick's tolerance (rtol = atol = 1e-10) and at its
   default (1e-12);
-- the native pair's cost per coupled step / the same driver stepping two native no-op
-  units with the same interfaces and scheme.
+- the native pair's cost per coupled step / the same (native) engine stepping two native
+  no-op units with the same interfaces and scheme.
 
     python benchmarks/native.py [--stop 5989] [--no-python]
 
@@ -44,8 +46,16 @@ def timed(fn):
     return out, time.perf_counter() - start
 
 
-def pair(units, stop: float, step: float = STEP):
-    return simulate(units, coupling(), stop=stop, step=step, outputs=COLS, parameters={"torque": {"Q": 1.0}})
+def pair(units, stop: float, step: float = STEP, engine: str = "python"):
+    return simulate(
+        units,
+        coupling(),
+        stop=stop,
+        step=step,
+        outputs=COLS,
+        parameters={"torque": {"Q": 1.0}},
+        engine=engine,
+    )
 
 
 def spacecraft(fmu, stop: float, tol: float) -> np.ndarray:
@@ -77,14 +87,24 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         lt, rba, cs = build_native(f"{tmp}/native")
         native = {"attitude": rba, "torque": lt}
-        res, pair_wall = timed(lambda: pair(native, args.stop))
+        res, pair_wall = timed(lambda: pair(native, args.stop, engine="native"))
         n_steps = len(res) - 1
         rows.append(
             (
-                f"native pair, default scheme, h = {STEP} s",
+                f"native pair, default scheme, h = {STEP} s, native engine",
                 torque_effect_error(state_row(res), ref, free),
                 pair_wall,
                 pair_wall / mono,
+            )
+        )
+        res_py, py_engine_wall = timed(lambda: pair(native, args.stop, engine="python"))
+        assert res_py.tobytes() == res.tobytes(), "the engines disagree"
+        rows.append(
+            (
+                f"native pair, default scheme, h = {STEP} s, Python engine",
+                torque_effect_error(state_row(res_py), ref, free),
+                py_engine_wall,
+                py_engine_wall / mono,
             )
         )
         if not args.no_python:
@@ -106,14 +126,14 @@ def main() -> None:
             _, cs_day = timed(lambda tol=tol: spacecraft(cs, DAY, tol))
             rows.append((f"ChargedSpacecraft rtol {tol:g}, one simulated DAY", "", cs_day, cs_day / mono))
         noop = build_noop(f"{tmp}/noop")
-        _, floor = timed(lambda: pair(noop, args.stop))
-    print(f"{'run':48s} {'torque-effect error':>20s} {'wall [s]':>10s} {'/ monolithic':>13s}")
+        _, floor = timed(lambda: pair(noop, args.stop, engine="native"))
+    print(f"{'run':58s} {'torque-effect error':>20s} {'wall [s]':>10s} {'/ monolithic':>13s}")
     for name, err, wall, ratio in rows:
         e = f"{err:.2e}" if err != "" else ""
-        print(f"{name:48s} {e:>20s} {wall:10.3f} {ratio:13.3f}")
+        print(f"{name:58s} {e:>20s} {wall:10.3f} {ratio:13.3f}")
     print(
-        f"native pair per coupled step: {pair_wall / n_steps * 1e6:.1f} us; two native no-op units, "
-        f"same driver and scheme: {floor / n_steps * 1e6:.1f} us; ratio {pair_wall / floor:.2f}"
+        f"native pair per coupled step (native engine): {pair_wall / n_steps * 1e6:.1f} us; two native "
+        f"no-op units, same engine and scheme: {floor / n_steps * 1e6:.1f} us; ratio {pair_wall / floor:.2f}"
     )
 
 
