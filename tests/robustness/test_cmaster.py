@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import signal
 import subprocess
@@ -123,6 +124,9 @@ VALGRIND_CHILD = textwrap.dedent(
     """
     import sys
     from lorentz_fmu.cosim import CoSimulationError, coupling, simulate
+    from lorentz_fmu.cosim.engines import native
+    if sys.argv[3] == "control":  # leak the FMU states: the check must see that
+        native.NativeMaster._free_states = lambda self: None
     units = {"attitude": sys.argv[1], "torque": sys.argv[2]}
     for scheme in ("hold", "extrapolate", "predictor-corrector"):
         for algorithm in ("gauss-seidel", "jacobi"):
@@ -135,19 +139,15 @@ VALGRIND_CHILD = textwrap.dedent(
         print("failed as expected")
     """
 )
+OURS = ("lorentz_master", "RigidBodyAttitude.so", "LorentzTorque.so")  # frames of our code
 
 
-@pytest.mark.slow
-@pytest.mark.skipif(shutil.which("valgrind") is None, reason="no valgrind")
-def test_the_native_engine_under_valgrind(native_dir, tmp_path):
-    # Python itself is noisy under valgrind; the engine's and the units' frames are not.
-    from lorentz_fmu.cosim.engines.native import engine_library
-
-    engine_library()  # compiled outside valgrind
-    log = tmp_path / "vg.log"
+def valgrind_reports(native_dir: Path, log: Path, mode: str) -> list[str]:
+    """valgrind's error and definite-leak reports that have a frame in our libraries."""
     proc = subprocess.run(
         [
             "valgrind",
+            "--num-callers=40",  # deep enough to reach our frames below Python's and ctypes'
             "--leak-check=full",
             "--errors-for-leak-kinds=definite",
             f"--log-file={log}",
@@ -156,6 +156,7 @@ def test_the_native_engine_under_valgrind(native_dir, tmp_path):
             VALGRIND_CHILD,
             native_dir / "RigidBodyAttitude.fmu",
             native_dir / "LorentzTorque.fmu",
+            mode,
         ],
         capture_output=True,
         text=True,
@@ -164,8 +165,21 @@ def test_the_native_engine_under_valgrind(native_dir, tmp_path):
         timeout=1800,
     )
     assert proc.returncode == 0 and "failed as expected" in proc.stdout, proc.stderr
-    text = log.read_text()
-    blocks = text.split("\n==")
-    ours = [b for b in blocks if "lorentz_master" in b or "master.c" in b or "fmi2_common" in b]
-    bad = [b for b in ours if "Invalid" in b or "uninitialised" in b or "definitely lost" in b]
+    blocks = re.split(r"\n==\d+== \n", log.read_text())
+    kinds = ("Invalid", "uninitialised", "definitely lost")
+    return [b for b in blocks if any(s in b for s in OURS) and any(k in b for k in kinds)]
+
+
+@pytest.mark.slow
+@pytest.mark.skipif(shutil.which("valgrind") is None, reason="no valgrind")
+def test_the_native_engine_under_valgrind(native_dir, tmp_path):
+    # Python itself is noisy under valgrind (its own leaks, the loader's strncmp): only
+    # reports with a frame in the engine or the units count. The control run leaks the
+    # FMU states on purpose, so the filter is shown to see our frames.
+    from lorentz_fmu.cosim.engines.native import engine_library
+
+    engine_library()  # compiled outside valgrind
+    leaked = valgrind_reports(native_dir, tmp_path / "control.log", "control")
+    assert any("definitely lost" in b and "lfm_run" in b for b in leaked)
+    bad = valgrind_reports(native_dir, tmp_path / "vg.log", "run")
     assert not bad, "\n".join(bad[:3])
