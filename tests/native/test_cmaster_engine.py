@@ -105,3 +105,13 @@ def test_engine_choice(native_units, torque_fmu, attitude_fmu):
         simulate(python_units, coupling(), stop=1.0, step=0.1, engine="native")
     with pytest.raises(ValueError, match=r"engine = 'c' is not one of \('python', 'native', 'auto'\)"):
         simulate(native_units, coupling(), stop=1.0, step=0.1, engine="c")
+
+
+def test_an_exception_in_progress_ends_the_run_as_in_python(native_units):
+    def progress(k, n):
+        if k == 3:
+            raise KeyError("stop here")
+
+    for engine in ("python", "native"):
+        with pytest.raises(KeyError, match="stop here"):
+            simulate(native_units, coupling(), stop=1.0, step=0.1, engine=engine, progress=progress)

@@ -251,8 +251,8 @@ class NativeMaster(Master):
                     raise ValueError(f"{i.instance_name} ({i.path.name}) exports no FMU state functions")
         self._states = (_P * len(self.order))()
         self._flag = ctypes.c_int(0)
-        progress = self.progress
-        self._progress = PROGRESS(lambda k, n: progress(int(k), int(n))) if progress else PROGRESS()
+        self._progress_error: BaseException | None = None
+        self._progress = PROGRESS(self._report) if self.progress else PROGRESS()
         data = self._data
         assert data.flags.c_contiguous and data.dtype == np.float64
         self._plan_parts = (units, groups, ramps, recorders)
@@ -283,6 +283,15 @@ class NativeMaster(Master):
             self.start,
         )
 
+    def _report(self, k: int, n: int) -> None:
+        # ctypes would print and swallow an exception raised in a callback: keep it, stop the
+        # loop at this step (through the interrupt flag) and raise it after the C call
+        try:
+            self.progress(int(k), int(n))
+        except BaseException as exc:
+            self._progress_error = exc
+            self._flag.value = -1
+
     def _loop(self, lib: ctypes.CDLL) -> None:
         run = self._plan_run()
         latch = self.latch
@@ -301,6 +310,8 @@ class NativeMaster(Master):
             if catching:
                 lib.lfm_release_signals()
         self.rows, self.time = int(run.rows), float(run.time)
+        if self._progress_error is not None:
+            raise self._progress_error
         if self._flag.value and not latch.signum:
             latch.signum = self._flag.value
         if outcome == FAILED:
