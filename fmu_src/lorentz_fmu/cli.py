@@ -307,9 +307,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_sim.add_argument(
         "--engine",
         choices=["python", "native", "auto"],
-        default="python",
-        help="the co-simulation loop: python (default), native (in C, bit-identical; native units "
-        "only, e.g. with --native) or auto (native when every unit is native)",
+        default="auto",
+        help="the co-simulation loop: auto (default: the C loop when every unit is native, as with "
+        "--native; else Python), python, or native (in C, bit-identical; native units only)",
     )
     p_sim.set_defaults(func=_cmd_simulate)
     p_env = sub.add_parser("host-env", help="print what a non-Python FMI host needs to load the FMUs")
