@@ -18,6 +18,7 @@ not checked: pythonfmu does not pass it to Python. Standard library only.
 
 import json
 import math
+import weakref
 from enum import IntEnum
 
 from pythonfmu import Boolean, Fmi2Slave, Integer, Real, String
@@ -36,6 +37,12 @@ class Mode(IntEnum):
     STEP_COMPLETE = 2
     STEP_FAILED = 3  # the last doStep was discarded; the state is that of its start
     TERMINATED = 4
+
+
+class _State(dict):
+    """An FMU state as this module issues it: a dict that can be referenced weakly."""
+
+    __slots__ = ("__weakref__",)
 
 
 def _name(mode: Mode) -> str:
@@ -63,6 +70,7 @@ class GuardedSlave(Fmi2Slave):
         super().__init__(**kwargs)
         self._mode = Mode.INSTANTIATED
         self._t = 0.0
+        self._issued: weakref.WeakValueDictionary = weakref.WeakValueDictionary()  # id -> state
         self._getter_cache: dict = {}  # (kind, value references) -> getters, checked
         self._setter_cache: dict = {}  # (kind, value references, mode) -> setters, checked
 
@@ -222,10 +230,15 @@ class GuardedSlave(Fmi2Slave):
 
     # --- FMU state ----------------------------------------------------------------------
     def _get_fmu_state(self):
-        return {"kind": type(self).__name__, "format": STATE_FORMAT, "mode": int(self._mode), **self._state()}
+        state = _State(kind=type(self).__name__, format=STATE_FORMAT, mode=int(self._mode), **self._state())
+        self._issued[id(state)] = state  # weakly: the entry goes when the importer frees it
+        return state
 
     def _set_fmu_state(self, state):
-        self._check_state("fmi2SetFMUstate", state)
+        # A state this instance issued (the importer cannot change it) needs no validation: a
+        # master rolls back every step. Anything else, deserialized bytes included, is checked.
+        if self._issued.get(id(state)) is not state:
+            self._check_state("fmi2SetFMUstate", state)
         self._apply_state(state)
         self._mode = Mode(state["mode"])
 

@@ -282,11 +282,15 @@ class LorentzTorque(GuardedSlave):
         return errors
 
     def _apply_state(self, state: dict) -> None:
-        for n, value in state["vars"].items():
+        values = state["vars"]
+        # A rollback restores the same parameters: keep the checked model and its orbit cache.
+        if any(getattr(self, n) != values[n] for n in _PARAMS):
+            self._params_changed = True
+        for n, value in values.items():
             setattr(self, n, value)
         self._t = float(state["t"])
         self._warned_norm = state["warned_norm"]
-        self._dirty = self._params_changed = True
+        self._dirty = True
 
     # --- physics calls ------------------------------------------------------------------
     def _check_parameters(self) -> list[str]:

@@ -200,7 +200,7 @@ class RigidBodyAttitude(GuardedSlave):
     def _state(self) -> dict:
         return {
             "t": self._t,
-            "y": self._y,
+            "y": None if self._y is None else list(self._y),  # a copy: the state must not change
             "h": self._h,
             "steps": self._steps,
             "vars": {n: getattr(self, n) for n in _STATE_VARS},
