@@ -230,7 +230,7 @@ class NativeMaster(Master):
                 g.outputs.values,
             )
         ramps = (_Ramp * max(1, len(self.scheme.ramps)))()
-        self._work = []  # kept alive for the run
+        self._work: list[ctypes.Array] = []  # kept alive for the run
         for k, r in enumerate(self.scheme.ramps):
             work = (ctypes.c_double * (4 * r.inputs.n))()
             self._work.append(work)
@@ -287,7 +287,8 @@ class NativeMaster(Master):
         # ctypes would print and swallow an exception raised in a callback: keep it, stop the
         # loop at this step (through the interrupt flag) and raise it after the C call
         try:
-            self.progress(int(k), int(n))
+            if self.progress is not None:
+                self.progress(int(k), int(n))
         except BaseException as exc:
             self._progress_error = exc
             self._flag.value = -1
@@ -295,14 +296,15 @@ class NativeMaster(Master):
     def _loop(self, lib: ctypes.CDLL) -> None:
         run = self._plan_run()
         latch = self.latch
-        catching = isinstance(latch, SignalLatch) and bool(latch._previous)
+        previous = latch._previous if isinstance(latch, SignalLatch) else {}
+        catching = bool(previous)
         if catching:
             import signal
 
             lib.lfm_catch_signals(
                 ctypes.byref(self._flag),
-                int(signal.SIGINT in latch._previous),
-                int(signal.SIGTERM in latch._previous),
+                int(signal.SIGINT in previous),
+                int(signal.SIGTERM in previous),
             )
         try:
             outcome = lib.lfm_run(ctypes.byref(run))
