@@ -37,3 +37,32 @@ def compile_c(source: Path, exe: Path) -> Path:
         [cc, "-O1", "-Wall", "-Werror", "-o", str(exe), str(source), f"-I{headers}", "-ldl"], check=True
     )
     return exe
+
+
+def run_c_host(host: Path, fmu: Path, model: str, tmp_path: Path, env: dict[str, str], timeout: float = 300):
+    """The rows (time, outputs...) the C host prints for ``model``'s case of HOST_CASES, 100
+    steps of the unit in ``fmu`` (unzipped into tmp_path), run with ``env``."""
+    import subprocess
+    import zipfile
+
+    import numpy as np
+    from fmpy import read_model_description
+
+    values, outputs, step = HOST_CASES[model]
+    md = read_model_description(str(fmu))
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    unzipped = tmp_path / model
+    zipfile.ZipFile(fmu).extractall(unzipped)
+    args = [
+        str(host),
+        str(unzipped),
+        model,
+        md.guid,
+        repr(step),
+        "100",
+        ",".join(str(vr[o]) for o in outputs),
+    ]
+    args += [f"{vr[n]}={v!r}" for n, v in values.items()]
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=timeout, env=env)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    return np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])

@@ -4,13 +4,11 @@ that `lorentz-fmu host-env` prints (the README's recipe), compared with fmpy."""
 
 import subprocess
 import sys
-import zipfile
 from pathlib import Path
 
 import numpy as np
 import pytest
-from c_hosting import HOST_CASES
-from fmpy import read_model_description
+from c_hosting import HOST_CASES, run_c_host
 from lorentz_fmu.cosim.instance import FmuInstance
 
 HERE = Path(__file__).resolve().parent
@@ -42,25 +40,7 @@ CASES = HOST_CASES
 def test_c_host_reproduces_fmpy(model, fmu_dir, host, host_env, tmp_path):
     values, outputs, step = CASES[model]
     fmu = fmu_dir / f"{model}.fmu"
-    md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    unzipped = tmp_path / model
-    zipfile.ZipFile(fmu).extractall(unzipped)
-    args = [
-        str(host),
-        str(unzipped),
-        model,
-        md.guid,
-        repr(step),
-        "100",
-        ",".join(str(vr[o]) for o in outputs),
-    ]
-    args += [f"{vr[n]}={v!r}" for n, v in values.items()]
-    proc = subprocess.run(
-        args, capture_output=True, text=True, timeout=300, env={**host_env, "PATH": "/usr/bin:/bin"}
-    )
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
+    c_rows = run_c_host(host, fmu, model, tmp_path, {**host_env, "PATH": "/usr/bin:/bin"})
     with FmuInstance(fmu, model) as u:
         u.slave.setupExperiment(startTime=0.0)
         u.set(values)

@@ -7,34 +7,11 @@
  * JD_END is IGRF-14's last date [d]. Prints the output after the last good step; exit code 0 if
  * every call answered the status expected, 1 otherwise (with the call). */
 #include <dlfcn.h>
-#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 
-#include "fmi2Functions.h"
-
-static void logger(fmi2ComponentEnvironment env, fmi2String instance, fmi2Status status, fmi2String category,
-                   fmi2String message, ...)
-{
-    (void)env, (void)instance, (void)category;
-    va_list ap;
-    va_start(ap, message);
-    fprintf(stderr, "[%d] ", (int)status);
-    vfprintf(stderr, message, ap);
-    fputc('\n', stderr);
-    va_end(ap);
-}
-
-#define EXPECT(call, want)                                                                     \
-    do {                                                                                       \
-        fmi2Status s_ = (call);                                                                \
-        if (s_ != (want)) {                                                                    \
-            fprintf(stderr, "sky_session: %s returned %d, expected %d\n", #call, s_, (want)); \
-            return 1;                                                                          \
-        }                                                                                      \
-    } while (0)
-
-#define F(name) name##TYPE *name = (name##TYPE *)dlsym(lib, #name)
+#define SESSION_NAME "sky_session"
+#include "session_common.h"
 
 int main(int argc, char **argv)
 {

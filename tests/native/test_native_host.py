@@ -11,7 +11,7 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from c_hosting import HOST_CASES, HOST_SOURCE, compile_c
+from c_hosting import HOST_CASES, compile_c, run_c_host
 from fmpy import read_model_description
 from lorentz_fmu.cosim.instance import OK, FmuInstance
 
@@ -24,27 +24,9 @@ CASES = HOST_CASES
 
 
 @pytest.mark.parametrize("model", sorted(CASES))
-def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_dir, tmp_path):
-    host = compile_c(HOST_SOURCE, tmp_path / "host")
+def test_plain_c_host_runs_native_units_without_preload(model, native_dir, fmu_dir, c_host, tmp_path):
     values, outputs, step = CASES[model]
-    fmu = native_dir / f"{model}.fmu"
-    md = read_model_description(str(fmu))
-    vr = {v.name: v.valueReference for v in md.modelVariables}
-    unzipped = tmp_path / model
-    zipfile.ZipFile(fmu).extractall(unzipped)
-    args = [
-        str(host),
-        str(unzipped),
-        model,
-        md.guid,
-        repr(step),
-        "100",
-        ",".join(str(vr[o]) for o in outputs),
-    ]
-    args += [f"{vr[n]}={v!r}" for n, v in values.items()]
-    proc = subprocess.run(args, capture_output=True, text=True, timeout=120, env={"PATH": "/usr/bin:/bin"})
-    assert proc.returncode == 0, proc.stderr[-3000:]
-    c_rows = np.array([[float(x) for x in line.split(",")] for line in proc.stdout.splitlines()])
+    c_rows = run_c_host(c_host, native_dir / f"{model}.fmu", model, tmp_path, {"PATH": "/usr/bin:/bin"}, 120)
     # the reference: the pythonfmu build of the same unit, through fmpy
     with FmuInstance(fmu_dir / f"{model}.fmu", model) as u:
         u.initialize(0.0, values=values)

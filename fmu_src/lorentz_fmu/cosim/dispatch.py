@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 
 from .connections import Connection
-from .engines.native import choose_engine, simulate_native
+from .engines.native import NativeMaster, choose_engine
 from .errors import SignalLatch
 from .master import Parameters
 from .master import simulate as simulate_python
@@ -33,8 +33,8 @@ def simulate(
     """The result array of :func:`lorentz_fmu.cosim.master.simulate` (see there), stepped by
     ``engine``: "python", "native" (every unit a native FMU; the C loop, bit-identical) or
     "auto" (native when every unit is a native FMU and the engine can be built)."""
-    run = simulate_native if choose_engine(engine, units) == "native" else simulate_python
-    return run(
+    native = choose_engine(engine, units) == "native"
+    return simulate_python(
         units,
         connections,
         stop=stop,
@@ -46,4 +46,5 @@ def simulate(
         progress=progress,
         scheme=scheme,
         interrupt=interrupt,
+        master_class=NativeMaster if native else None,
     )

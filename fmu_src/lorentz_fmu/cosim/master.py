@@ -308,20 +308,9 @@ class Master:
             try:
                 self.initialize()
                 phase = "step"
-                latch, n_steps, start, step = self.latch, self.n_steps, self.start, self.step_size
-                if latch.signum:
-                    raise interrupted(latch.signum, self.time, self.result())
-                advance = self.scheme.advance
-                for k in range(n_steps):
-                    self.time = t = start + k * step
-                    last = k == n_steps - 1
-                    this_step = min(step, self.stop - t) if last else step  # the last ends at stop
-                    advance(self, t, this_step)
-                    self.record(t + this_step if last else start + (k + 1) * step)
-                    if self.progress is not None:
-                        self.progress(k + 1, n_steps)
-                    if latch.signum:
-                        raise interrupted(latch.signum, float(self._data[self.rows - 1, 0]), self.result())
+                if self.latch.signum:
+                    raise interrupted(self.latch.signum, self.time, self.result())
+                self.step_to_stop()
             except InstanceCallError as exc:
                 i, status = exc.instance, status_name(exc.status)
                 what = f"{i.instance_name} ({i.path.name})"
@@ -336,6 +325,21 @@ class Master:
             return self.result()
         finally:
             self.close()
+
+    def step_to_stop(self) -> None:
+        """Every communication step from the start to the stop time, each recorded."""
+        latch, n_steps, start, step = self.latch, self.n_steps, self.start, self.step_size
+        advance = self.scheme.advance
+        for k in range(n_steps):
+            self.time = t = start + k * step
+            last = k == n_steps - 1
+            this_step = min(step, self.stop - t) if last else step  # the last ends at stop
+            advance(self, t, this_step)
+            self.record(t + this_step if last else start + (k + 1) * step)
+            if self.progress is not None:
+                self.progress(k + 1, n_steps)
+            if latch.signum:
+                raise interrupted(latch.signum, float(self._data[self.rows - 1, 0]), self.result())
 
     # --- parsing, once ------------------------------------------------------------------
     def _groups(self, links: Sequence[Link]) -> list[Group]:
@@ -370,6 +374,7 @@ def simulate(
     progress: Callable[[int, int], None] | None = None,
     scheme: str = "auto",
     interrupt: SignalLatch | None = None,
+    master_class: type[Master] | None = None,
 ) -> np.ndarray:
     """The result array of a run from ``start`` to ``stop`` [s] with communication step ``step`` [s].
 
@@ -377,8 +382,9 @@ def simulate(
     "instance.variable" columns to record (default: every connected source). ``progress``
     is called as progress(k, n) after step k of n. ``interrupt``: once its ``signum`` is
     non-zero, the run ends at the next step boundary with :class:`InterruptedRunError`.
+    ``master_class``: a subclass of :class:`Master` that steps otherwise (the native engine's).
     """
-    return Master(
+    return (master_class or Master)(
         units,
         connections,
         start=start,

@@ -22,22 +22,20 @@ from __future__ import annotations
 import ctypes
 import xml.etree.ElementTree as ET
 import zipfile
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from ..connections import Connection
 from ..errors import (
-    CoSimulationError,
     InstanceCallError,
     SignalLatch,
     interrupted,
-    reason,
-    status_name,
 )
 from ..instance import ERROR
-from ..master import Master, Parameters
+from ..master import Master, simulate
 from ..schemes import Extrapolate, Hold, PredictorCorrector
 
 ENGINES = ("python", "native", "auto")
@@ -335,63 +333,22 @@ class NativeMaster(Master):
 
     def run(self) -> np.ndarray:
         """As :meth:`Master.run`, the steps taken by the C loop."""
-        lib = engine_library()  # before any FMU is loaded
-        phase = "initialization"
+        self._lib = engine_library()  # before any FMU is loaded
+        return super().run()
+
+    def step_to_stop(self) -> None:
         try:
-            self.open()
-            try:
-                self.initialize()
-                phase = "step"
-                if self.latch.signum:
-                    raise interrupted(self.latch.signum, self.time, self.result())
-                try:
-                    self._loop(lib)
-                finally:
-                    self._free_states()
-            except InstanceCallError as exc:
-                i, status = exc.instance, status_name(exc.status)
-                what = f"{i.instance_name} ({i.path.name})"
-                if phase == "initialization":
-                    message = (
-                        f"{what} failed in initialization at t = {self.time!r} s: "
-                        f"{exc.function} returned {status}"
-                    )
-                else:
-                    message = f"{what} returned {status} from {exc.function} at t = {self.time!r} s"
-                raise CoSimulationError(f"{message}: {reason(i)}", self.result()) from None
-            return self.result()
+            self._loop(self._lib)
         finally:
-            self.close()
+            self._free_states()
 
 
 def simulate_native(
-    units: Mapping[str, str | Path],
-    connections: Sequence[Connection],
-    stop: float,
-    step: float,
-    parameters: Parameters | None = None,
-    outputs: Sequence[str] | None = None,
-    start: float = 0.0,
-    algorithm: str = "gauss-seidel",
-    progress: Callable[[int, int], None] | None = None,
-    scheme: str = "auto",
-    interrupt: SignalLatch | None = None,
+    units: Mapping[str, str | Path], connections: Sequence[Connection], **kwargs: Any
 ) -> np.ndarray:
     """The result array of :func:`lorentz_fmu.cosim.simulate` (same arguments, same bits),
     stepped by the C engine."""
-    return NativeMaster(
-        units,
-        connections,
-        start=start,
-        stop=stop,
-        step=step,
-        parameters=parameters,
-        outputs=outputs,
-        algorithm=algorithm,
-        scheme=scheme,
-        progress=progress,
-        interrupt=interrupt,
-    ).run()
+    return simulate(units, connections, master_class=NativeMaster, **kwargs)
 
 
 __all__ = ["ENGINES", "NativeMaster", "choose_engine", "engine_available", "is_native_fmu", "simulate_native"]
