@@ -15,6 +15,7 @@ import signal
 import subprocess
 import sys
 import textwrap
+import threading
 import time
 import zipfile
 from pathlib import Path
@@ -482,12 +483,30 @@ def interrupt_trials(fmu_dir, tmp_path, n: int, seed: int) -> None:
         out = tmp_path / f"r{trial}.csv"
         args = ["simulate", scenario, "--stop", 5989, "--build-dir", fmu_dir, "--out", out]
         proc = cli_process(args, tmpdir)
+        lines_read: list[str] = []
+        stepping = threading.Event()  # the first progress line: the run is past its set-up
+
+        def read_stderr(stream=proc.stderr, lines=lines_read, event=stepping) -> None:
+            for line in stream:
+                lines.append(line)
+                if " steps, " in line:
+                    event.set()
+
+        reader = threading.Thread(target=read_stderr, daemon=True)
+        reader.start()
         deadline = time.monotonic() + 60
-        while not any(tmpdir.iterdir()) and time.monotonic() < deadline:  # the units are being set up
-            time.sleep(0.005)
+        if trial % 4 in (1, 2):
+            # Half the trials wait for the run to step, so that the mid-run stop is tested whatever
+            # the machine's load (the set-up's length varies several-fold on a busy machine).
+            stepping.wait(timeout=60)
+        else:
+            while not any(tmpdir.iterdir()) and time.monotonic() < deadline:  # the units are being set up
+                time.sleep(0.005)
         time.sleep(rng.uniform(0.0, 0.8))
         proc.send_signal(sig)
-        _stdout, stderr = proc.communicate(timeout=120)
+        proc.wait(timeout=120)
+        reader.join(timeout=10)
+        stderr = "".join(lines_read)
         what = f"trial {trial}, {sig.name}: {stderr}"
         assert proc.returncode == 128 + sig, what
         assert "Traceback" not in stderr and "FMICallException" not in stderr, what
