@@ -181,7 +181,7 @@ def vars_header(unit: NativeUnit) -> str:
         unit_suffix = f" {v.unit}" if v.unit and v.unit != "1" else ""
         fields = [
             _c_string(v.name),
-            "FMU_REAL" if v.type == "Real" else "FMU_INTEGER",
+            {"Real": "FMU_REAL", "Integer": "FMU_INTEGER", "Boolean": "FMU_BOOLEAN"}[v.type],
             causality[v.causality],
             _c_double(v.start),
             str(int(v.min is not None)),

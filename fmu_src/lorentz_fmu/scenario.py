@@ -50,7 +50,7 @@ class Scenario:
     """A coupled run, ready for :func:`lorentz_fmu.cosim.simulate`."""
 
     units: dict[str, Path]  # instance -> FMU file, in Gauss-Seidel order
-    parameters: dict[str, dict[str, float | int]]
+    parameters: dict[str, dict[str, float | int | bool]]
     connections: list[Connection]
     start: float = 0.0
     stop: float = 10.0
@@ -223,19 +223,26 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
     )
 
 
-def parse_set(text: str) -> tuple[str, str, float | int]:
-    """'unit.name=value' -> (unit, name, number); a date parameter (jd0) also takes an ISO 8601
-    date, e.g. torque.jd0=2026-12-13T00:00:00Z, as its Julian date [d]."""
+BOOLEAN_WORDS = {"true": True, "false": False}  # --set unit.flag=true|false (any case)
+
+
+def parse_set(text: str) -> tuple[str, str, float | int | bool]:
+    """'unit.name=value' -> (unit, name, number or bool); true and false (any case) are the
+    Booleans; a date parameter (jd0) also takes an ISO 8601 date, e.g.
+    torque.jd0=2026-12-13T00:00:00Z, as its Julian date [d]. Whether the type fits the
+    parameter is checked by :func:`validate`."""
     target, sep, value = text.partition("=")
     unit, dot, name = target.strip().partition(".")
     if not sep or not dot or not unit or not name:
         raise ScenarioError(f"--set {text!r}: expected unit.name=value")
+    if value.strip().lower() in BOOLEAN_WORDS:
+        return unit, name, BOOLEAN_WORDS[value.strip().lower()]
     try:
         number: float | int = int(value) if value.strip().lstrip("+-").isdigit() else float(value)
     except ValueError:
         if name in DATE_PARAMETERS:  # not a number: it must be a date
             return unit, name, _date(f"--set {text!r}: {name}", value.strip())
-        raise ScenarioError(f"--set {text!r}: {value!r} is not a number") from None
+        raise ScenarioError(f"--set {text!r}: {value!r} is not a number, true or false") from None
     return unit, name, number
 
 
@@ -306,6 +313,9 @@ def validate(sc: Scenario) -> None:
             v = lookup(f"{unit}.{name}", "parameter")
             if v.causality != "parameter":
                 raise ScenarioError(f"{where}{unit}.{name} is an {v.causality}, not a parameter")
+            if v.type == "Boolean" and not isinstance(value, bool):
+                # strict: 0/1 or "yes" in a scenario is more likely a mix-up than a Boolean
+                raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be true or false (a Boolean)")
             if v.type == "Integer" and (isinstance(value, bool) or not isinstance(value, int)):
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be an integer")
             if v.type == "Real" and (isinstance(value, bool) or not isinstance(value, (int, float))):

@@ -47,7 +47,7 @@ def _num(x: float | int) -> str:
 
 
 def parameter_set(
-    name: str, variables: list[Var], values: Mapping[str, float | int] | None = None
+    name: str, variables: list[Var], values: Mapping[str, float | int | bool] | None = None
 ) -> ET.Element:
     """An ssv:ParameterSet of the variables' parameters (their start values, or ``values``), with units."""
     root = ET.Element(_q(SSV, "ParameterSet"), version="1.0", name=name)
@@ -58,7 +58,9 @@ def parameter_set(
             continue
         value = (values or {}).get(v.name, v.start)
         p = ET.SubElement(params, _q(SSV, "Parameter"), name=v.name)
-        if v.type == "Integer":
+        if v.type == "Boolean":
+            ET.SubElement(p, _q(SSV, "Boolean"), value="true" if value else "false")
+        elif v.type == "Integer":
             ET.SubElement(p, _q(SSV, "Integer"), value=str(int(value)))
         else:
             ET.SubElement(p, _q(SSV, "Real"), value=_num(float(value)), unit=v.unit)
@@ -138,7 +140,7 @@ def write_ssp(
     frame: str = "equatorial",
     step: float = DEFAULT_STEP,
     stop: float = DEFAULT_STOP,
-    parameters: Mapping[str, Mapping[str, float | int]] | None = None,
+    parameters: Mapping[str, Mapping[str, float | int | bool]] | None = None,
 ) -> Path:
     """Write the SSP package from the FMUs in fmu_dir; returns its path. The parameter sets
     hold the reference scenario, with ``parameters[component]`` values replacing it."""
@@ -168,12 +170,17 @@ def _xml(data: bytes | str, origin: str, root_tag: str) -> ET.Element:
     return root
 
 
-def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict[str, float | int]:
-    """name -> value of an ssv:ParameterSet (Real and Integer parameters); ``origin`` names
-    the document in messages. Anything else (no SSV namespace, another type, a value that is
-    not a number) is a :class:`ScenarioError`."""
+# xs:boolean's four spellings (SSP 1.0 types ssv:Boolean's value as xs:boolean)
+XS_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}
+_SSV_KINDS = ("Real", "Integer", "Boolean")
+
+
+def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict[str, float | int | bool]:
+    """name -> value of an ssv:ParameterSet (Real, Integer and Boolean parameters); ``origin``
+    names the document in messages. Anything else (no SSV namespace, another type, a value that
+    is not of its type: a Boolean is true, false, 1 or 0) is a :class:`ScenarioError`."""
     root = _xml(data, origin, _q(SSV, "ParameterSet"))
-    values: dict[str, float | int] = {}
+    values: dict[str, float | int | bool] = {}
     for p in root.iter(_q(SSV, "Parameter")):
         name = p.get("name")
         if not name:
@@ -181,15 +188,23 @@ def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict
         if name in values:
             raise ScenarioError(f"{origin}: parameter {name!r} is given twice")
         kinds = [child for child in p if child.tag.startswith(f"{{{SSV}}}")]
-        if len(kinds) != 1 or kinds[0].tag not in (_q(SSV, "Real"), _q(SSV, "Integer")):
+        if len(kinds) != 1 or kinds[0].tag not in [_q(SSV, k) for k in _SSV_KINDS]:
             found = ", ".join(c.tag.rpartition("}")[2] for c in kinds) or "nothing"
             raise ScenarioError(
-                f"{origin}: parameter {name!r} holds {found}; the units take one Real or Integer value"
+                f"{origin}: parameter {name!r} holds {found}; "
+                "the units take one Real, Integer or Boolean value"
             )
         kind = kinds[0].tag.rpartition("}")[2]
         text = kinds[0].get("value")
         if text is None:
             raise ScenarioError(f"{origin}: parameter {name!r}: the {kind} element has no value attribute")
+        if kind == "Boolean":
+            if text.strip() not in XS_BOOLEAN:
+                raise ScenarioError(
+                    f"{origin}: parameter {name!r} = {text!r} is not a Boolean value (true, false, 1 or 0)"
+                )
+            values[name] = XS_BOOLEAN[text.strip()]
+            continue
         try:
             values[name] = float(text) if kind == "Real" else int(text)
         except ValueError:
@@ -197,7 +212,7 @@ def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict
     return values
 
 
-def _checked(values: dict[str, float | int], fmu: Path, origin: str) -> dict[str, float | int]:
+def _checked(values: dict[str, float | int | bool], fmu: Path, origin: str) -> dict[str, float | int | bool]:
     """The values of a parameter set, each checked to be a parameter of that type in the FMU."""
     from fmpy import read_model_description
 
@@ -209,7 +224,7 @@ def _checked(values: dict[str, float | int], fmu: Path, origin: str) -> dict[str
         v = variables.get(name)
         if v is None or v.causality != "parameter":
             raise ScenarioError(f"{origin}: {fmu.name} has no parameter {name!r}")
-        kind = "Integer" if isinstance(value, int) else "Real"
+        kind = "Boolean" if isinstance(value, bool) else "Integer" if isinstance(value, int) else "Real"
         if v.type != kind:
             raise ScenarioError(f"{origin}: parameter {name!r} is {v.type} in {fmu.name}, given as {kind}")
     return values

@@ -49,6 +49,14 @@ class LogRecord:
         return f"[{STATUS[self.status]}] {self.instance}: {self.message}"
 
 
+def _boolean(instance: str, name: str, value) -> bool:
+    """A Boolean variable's value: True or False (numpy's bool_ too); a number or a string is a
+    mistake that bool() would turn into True."""
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    raise TypeError(f"{instance}.{name} is a Boolean variable: {value!r} is not True or False")
+
+
 class FmuInstance:
     """One instance of an FMI 2.0 CS FMU, addressed by variable name.
 
@@ -136,6 +144,8 @@ class FmuInstance:
         groups: dict[str, tuple[list[int], list]] = {}
         for name, value in values.items():
             var = self.variable(name)
+            if var.type == "Boolean":
+                value = _boolean(self.instance_name, name, value)
             vrs, vals = groups.setdefault(var.type, ([], []))
             vrs.append(var.valueReference)
             vals.append(value)
@@ -149,29 +159,37 @@ class FmuInstance:
             elif vtype in ("Integer", "Enumeration"):
                 self.slave.setInteger(vrs, [int(v) for v in vals])
             elif vtype == "Boolean":
-                self.slave.setBoolean(vrs, [bool(v) for v in vals])
+                self.slave.setBoolean(vrs, vals)
             else:
                 raise TypeError(f"{self.instance_name}: cannot set variables of type {vtype}")
 
-    def get(self, names: list[str]) -> list[float]:
-        """Real (or Integer) values of ``names``, in order."""
+    def get(self, names: list[str]) -> list[float | int | bool]:
+        """Values of ``names``, in order: Real as float, Integer as int, Boolean as bool."""
         vrs = [self.vr(n) for n in names]
         with self._noting():
             if all(self.variables[n].type == "Real" for n in names):
                 return list(self.slave.getReal(vrs))
-            return [
-                self.slave.getReal([vr])[0]
-                if self.variables[n].type == "Real"
-                else self.slave.getInteger([vr])[0]
-                for n, vr in zip(names, vrs, strict=True)
-            ]
+            getters = {
+                "Real": self.slave.getReal,
+                "Integer": self.slave.getInteger,
+                "Enumeration": self.slave.getInteger,
+                "Boolean": self.slave.getBoolean,
+            }
+            values: list[float | int | bool] = []
+            for n, vr in zip(names, vrs, strict=True):
+                vtype = self.variables[n].type
+                if vtype not in getters:
+                    raise TypeError(f"{self.instance_name}: cannot get {n}, a variable of type {vtype}")
+                value = getters[vtype]([vr])[0]
+                values.append(bool(value) if vtype == "Boolean" else value)
+            return values
 
     # --- life cycle -------------------------------------------------------------------
     def initialize(
         self,
         start_time: float = 0.0,
         stop_time: float | None = None,
-        values: dict[str, float | int] | None = None,
+        values: dict[str, float | int | bool] | None = None,
     ) -> None:
         """setupExperiment, set ``values``, enter and exit Initialization Mode.
 

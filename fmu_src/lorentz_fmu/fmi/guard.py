@@ -146,7 +146,8 @@ class GuardedSlave(Fmi2Slave):
             if var is None:
                 bad.append(f"unknown value reference {vr} (valid: 0 to {len(self.vars) - 1})")
             elif not isinstance(var, cls):
-                bad.append(f"value reference {vr} ({var.name}) is not of type {kind}")
+                actual = next(k for k, c in _KINDS.items() if isinstance(var, c))
+                bad.append(f"value reference {vr} ({var.name}) is not of type {kind} (it is {actual})")
             else:
                 found.append(var)
         if bad:
@@ -182,6 +183,8 @@ class GuardedSlave(Fmi2Slave):
             self._setter_cache[key] = setters
         if len(values) != len(setters):
             self.refuse(call, [f"{len(values)} values for {len(setters)} value references"])
+        if kind == "Boolean":  # stored as Python bools whatever the wrapper hands over
+            values = [bool(v) for v in values]
         for set_, value in zip(setters, values, strict=True):
             set_(value)
 
@@ -297,6 +300,14 @@ class GuardedSlave(Fmi2Slave):
         raise NotImplementedError
 
 
+def state_value_ok(x, vtype: str) -> bool:
+    """True if ``x`` is a valid stored value of a variable of FMI type ``vtype`` (a Boolean is
+    a bool, nothing else; a number is finite and not a bool)."""
+    if vtype == "Boolean":
+        return type(x) is bool
+    return finite_number(x, integer=vtype == "Integer")
+
+
 def finite_number(x, integer: bool = False) -> bool:
     """True for a finite float or int (an int where ``integer``); bools are not numbers here."""
     if type(x) is bool:
@@ -307,14 +318,15 @@ def finite_number(x, integer: bool = False) -> bool:
 
 
 def vars_errors(values, variables, names) -> list[str]:
-    """Messages for a state's ``vars`` record: exactly ``names``, each a finite number of its type."""
+    """Messages for a state's ``vars`` record: exactly ``names``, each a finite number of its
+    type (a Boolean: true or false)."""
     if not isinstance(values, dict):
         return ["vars is not a record of variable values"]
     if set(values) != set(names):
         return [f"vars has unknown or missing variables {sorted(set(values) ^ set(names))}"]
     types = {v.name: v.type for v in variables}
     return [
-        f"variable {n} = {values[n]!r} is not a finite {types[n]}"
+        f"variable {n} = {values[n]!r} is not a {'' if types[n] == 'Boolean' else 'finite '}{types[n]}"
         for n in names
-        if not finite_number(values[n], integer=types[n] == "Integer")
+        if not state_value_ok(values[n], types[n])
     ]

@@ -27,9 +27,11 @@ _CHILD_ORDER = (
 _ATTR_ORDER = ("declaredType", "quantity", "unit", "displayUnit", "min", "max", "start")
 
 
-def _num(x: float | int) -> str:
+def _num(x: float | int | bool) -> str:
     """Shortest text that reads back to the same double (pythonfmu writes %.16g, which
-    does not round-trip)."""
+    does not round-trip); a Boolean as xs:boolean ("true", "false")."""
+    if isinstance(x, bool):
+        return "true" if x else "false"
     return repr(float(x)) if isinstance(x, float) else str(x)
 
 
@@ -82,6 +84,9 @@ def complete(
     if names != [v.name for v in variables]:
         raise RuntimeError(f"variable order differs from the table: {names}")
     for sv, v in zip(scalars, variables, strict=True):
+        if v.type == "Boolean" and (v.unit or v.min is not None or v.max is not None or v.display_unit):
+            # the FMI 2.0 schema gives <Boolean> a start value only
+            raise ValueError(f"Boolean variable {v.name} has a unit or range; Booleans have neither")
         sv.set("description", v.description)
         typed = sv[0]
         if v.type == "Real":

@@ -59,10 +59,10 @@ class Var:
 
     name: str
     causality: str  # "parameter", "input", "output" or "local"
-    unit: str  # a key of BASE_UNITS; "" for Integer variables
+    unit: str  # a key of BASE_UNITS; "" for Integer and Boolean variables
     description: str
-    start: float | int | None = None
-    type: str = "Real"  # "Real" or "Integer"
+    start: float | int | bool | None = None
+    type: str = "Real"  # "Real", "Integer" or "Boolean"
     min: float | None = None
     max: float | None = None
     display_unit: str | None = None
@@ -77,6 +77,16 @@ def param(name: str, unit: str, start: float, description: str, **kw) -> Var:
     if unit in DISPLAY_UNITS and "display_unit" not in kw:
         kw["display_unit"] = DISPLAY_UNITS[unit][0]
     return Var(name, "parameter", unit, description, start, **kw)
+
+
+def flag(name: str, start: bool, description: str, causality: str = "parameter", **kw) -> Var:
+    """A Boolean variable (a fixed parameter by default): no unit, no range."""
+    if type(start) is not bool:
+        raise TypeError(f"flag {name}: start = {start!r} must be True or False")
+    return Var(name, causality, "", description, start, type="Boolean", **kw)
+
+
+TYPES = ("Real", "Integer", "Boolean")
 
 
 def inp(name: str, unit: str, start: float, description: str) -> Var:
@@ -108,11 +118,12 @@ def register(
 
     ``getter(name)`` and ``setter(name)`` return the accessors for one variable.
     """
-    from pythonfmu import Integer, Real
+    from pythonfmu import Boolean, Integer, Real
     from pythonfmu.enums import Fmi2Causality, Fmi2Initial, Fmi2Variability
 
+    kinds = {"Real": Real, "Integer": Integer, "Boolean": Boolean}
     for v in variables:
-        kind = Real if v.type == "Real" else Integer
+        kind = kinds[v.type]  # KeyError: a table names a type this project does not support
         if v.causality == "local":
             sv = kind(
                 v.name,

@@ -76,6 +76,7 @@ static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t 
 {
     int errors = 0;
     for (int k = base; k < base + n; ++k) {
+        if (vars[k].type == FMU_BOOLEAN) continue; /* no range: 0 or 1, kept so by fmi2SetBoolean */
         int integer = vars[k].type == FMU_INTEGER;
         errors += fmu_check_range(c, vars, k, integer ? (double)s->i[k] : s->r[k], integer);
     }
@@ -456,7 +457,7 @@ fmi2Status fmi2Reset(fmi2Component comp)
 
 /* ---- variables ------------------------------------------------------------------------ */
 
-static const char *type_name(int t) { return t == FMU_REAL ? "Real" : "Integer"; }
+static const char *type_name(int t) { return t == FMU_REAL ? "Real" : t == FMU_INTEGER ? "Integer" : "Boolean"; }
 
 /* All value references valid and of type `type`? Logs the first bad one. */
 static int check_vrs(fmu_t *c, const char *fn, const fmi2ValueReference vr[], size_t nvr, int type)
@@ -473,8 +474,8 @@ static int check_vrs(fmu_t *c, const char *fn, const fmi2ValueReference vr[], si
         }
         const fmu_var_t *v = &UNIT->vars[vr[k]];
         if (v->type != type) {
-            fmu_log(c, fmi2Error, "%s: value reference %u (%s) is an %s variable, not %s", fn, vr[k], v->name,
-                    type_name(v->type), type_name(type));
+            fmu_log(c, fmi2Error, "%s: value reference %u (%s) is a%s %s variable, not %s", fn, vr[k], v->name,
+                    v->type == FMU_INTEGER ? "n" : "", type_name(v->type), type_name(type));
             return 0;
         }
     }
@@ -579,10 +580,13 @@ static fmi2Status no_such_type(fmu_t *c, const char *fn, size_t nvr, const fmi2V
 
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
-    (void)value;
-    CHECK_INSTANCE(comp);
-    return no_such_type(comp, "fmi2GetBoolean", nvr, vr);
+    fmu_t *c = comp;
+    CHECK_INSTANCE(c);
+    if (!getter_ok(c, "fmi2GetBoolean", vr, nvr, value, FMU_BOOLEAN)) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) value[k] = c->s.i[vr[k]] ? fmi2True : fmi2False;
+    return fmi2OK;
 }
+
 fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
     (void)value;
@@ -591,9 +595,15 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
-    (void)value;
-    CHECK_INSTANCE(comp);
-    return no_such_type(comp, "fmi2SetBoolean", nvr, vr);
+    fmu_t *c = comp;
+    CHECK_INSTANCE(c);
+    if (!setter_ok(c, "fmi2SetBoolean", vr, nvr, value, FMU_BOOLEAN)) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) {
+        /* any non-zero fmi2Boolean is true, as in C (and pythonfmu's bool()): stored as 1 */
+        c->s.i[vr[k]] = value[k] != fmi2False;
+        UNIT->changed(c, (int)vr[k]);
+    }
+    return fmi2OK;
 }
 fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
@@ -650,6 +660,8 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     int ok = isfinite(s->t) && isfinite(s->h) && s->h >= 0.0 && s->steps >= 0 &&
              (s->initialized == 0 || s->initialized == 1) && (s->warned_norm == 0 || s->warned_norm == 1);
     for (int k = UNIT->nvars; k < FMU_MAX_VARS; ++k) ok = ok && s->r[k] == 0.0 && s->i[k] == 0;
+    for (int k = 0; k < UNIT->nvars; ++k)
+        if (UNIT->vars[k].type == FMU_BOOLEAN) ok = ok && (s->i[k] == 0 || s->i[k] == 1);
     for (int k = 0; k < UNIT->nvars; ++k)
         if (UNIT->vars[k].causality == FMU_OUTPUT) ok = ok && isfinite(s->r[k]);
     if (s->initialized && UNIT->integrates) {

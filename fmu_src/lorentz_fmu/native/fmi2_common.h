@@ -14,7 +14,7 @@
 #define FMU_STATE_MAGIC 0x534e5a4cu /* "LZNS" */
 #define FMU_STATE_VERSION 2u /* 2: the torque units' sky parameters (issue 12) */
 
-enum { FMU_REAL = 0, FMU_INTEGER = 1 };
+enum { FMU_REAL = 0, FMU_INTEGER = 1, FMU_BOOLEAN = 2 };
 enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
 /* Unit kinds, tagged into every FMU state. */
 enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACECRAFT = 3, KIND_NOOP = 4 };
@@ -22,7 +22,7 @@ enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACE
 /* One variable of a unit's table (generated from the Python tables by native_build.py). */
 typedef struct {
     const char *name;
-    int type;      /* FMU_REAL or FMU_INTEGER */
+    int type;      /* FMU_REAL, FMU_INTEGER or FMU_BOOLEAN */
     int causality; /* FMU_PARAMETER ... FMU_LOCAL */
     double start;
     int has_min, open_min;
@@ -39,7 +39,7 @@ typedef struct {
     uint32_t magic, kind, version, size;
     uint64_t checksum; /* FNV-1a of the bytes with this field zero (serialized states) */
     double r[FMU_MAX_VARS];  /* Real variables by value reference (outputs: last valid values) */
-    int32_t i[FMU_MAX_VARS]; /* Integer variables by value reference */
+    int32_t i[FMU_MAX_VARS]; /* Integer and Boolean (0 or 1) variables by value reference */
     double t;                /* s, the unit's time */
     double y[8];             /* integrator state q1..q4, wx, wy, wz */
     double h;                /* s, carried integrator step (0: let the integrator choose) */
