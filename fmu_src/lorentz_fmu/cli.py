@@ -282,7 +282,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         action="append",
         default=[],
         metavar="UNIT.NAME=VALUE",
-        help="set a parameter, e.g. --set torque.Q=1.0 (repeatable)",
+        help="set a parameter, e.g. --set torque.Q=1.0, a Boolean one to true or false (repeatable)",
     )
     p_sim.add_argument("--out", help="CSV file to write (default: <scenario>.csv)")
     p_sim.add_argument("--plot", metavar="PNG", help="also write a figure of the run")

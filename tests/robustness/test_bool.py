@@ -1,7 +1,7 @@
 """Boolean variables end to end (slice "bool"), on the test unit FlagProbe (fmi/flag_probe.py:
 y = gain u, negated when the parameter invert differs from the input flip, 0 unless the
 parameter enabled), built with pythonfmu and natively (the native no-op unit on the same
-table: its outputs hold 0, its Boolean variables go through fmi2_common.c like a real unit's).
+table, native/flag_probe.c, its Boolean variables handled by fmi2_common.c as a real unit's).
 
 Covered: the modelDescription (xs:boolean start values, no unit, the schema, fmpy's
 validator, the same variables in both builds); fmi2Get/SetBoolean round trips through fmpy,
@@ -49,7 +49,9 @@ def probes(tmp_path_factory) -> dict[str, Path]:
     out = tmp_path_factory.mktemp("flag_probe")
     fmus = {"python": build_unit(FmuTarget("fmi.flag_probe", "FlagProbe"), out / "python"), "native": None}
     if shutil.which("cc") or shutil.which("gcc"):
-        unit = NativeUnit("FlagProbe", "NOOP", fp.VARIABLES, fp.DESCRIPTION, fp.DEFAULT_EXPERIMENT, "noop.c")
+        unit = NativeUnit(
+            "FlagProbe", "NOOP", fp.VARIABLES, fp.DESCRIPTION, fp.DEFAULT_EXPERIMENT, "flag_probe.c"
+        )
         fmus["native"] = build_native_unit(unit, out / "native")
     return fmus
 
@@ -123,8 +125,7 @@ def test_boolean_parameter_and_input_round_trip_through_fmpy(probes, build):
         s.exitInitializationMode()
         assert u.get(["invert", "enabled", "flip"]) == [True, False, False]
         assert type(u.get(["invert"])[0]) is bool
-        if build == "python":  # the native no-op unit computes nothing
-            assert u.get(["y"]) == [y_expected(2.0, 3.0, True, False, False)]
+        assert u.get(["y"]) == [y_expected(2.0, 3.0, True, False, False)]
         # an input may change after initialization; a state keeps it, its bytes too
         s.setBoolean([vr["flip"]], [True])
         state = s.getFMUstate()
@@ -137,22 +138,23 @@ def test_boolean_parameter_and_input_round_trip_through_fmpy(probes, build):
         restored = s.deSerializeFMUstate(data)
         s.setFMUstate(restored)
         assert s.getBoolean([vr["flip"], vr["invert"], vr["enabled"]]) == [True, True, False]
-        if build == "python":
-            assert u.get(["sign_negative"]) == [False]  # invert == flip
+        assert u.get(["sign_negative"]) == [False]  # invert == flip
         s.freeFMUstate(state)
         s.freeFMUstate(restored)
         assert u.do_step(0.0, 0.1) == OK
 
 
-def test_the_python_unit_computes_with_its_booleans(probes):
+@pytest.mark.parametrize("build", BUILDS)
+def test_the_unit_computes_with_its_booleans(probes, build):
+    fmu = probe_fmu(probes, build)
     cases = [(i, f, e) for i in (False, True) for f in (False, True) for e in (False, True)]
-    with FmuInstance(probes["python"], "p") as u:
+    with FmuInstance(fmu, "p") as u:
         u.initialize(0.0, values={"gain": 1.5, "u": -4.0, "invert": True, "enabled": True})
         for flip in (False, True):
             u.set({"flip": flip})
             assert u.get(["y", "sign_negative"]) == [y_expected(1.5, -4.0, True, flip, True), not flip]
     for invert, flip, enabled in cases:  # each combination, as parameters
-        with FmuInstance(probes["python"], "p") as u:
+        with FmuInstance(fmu, "p") as u:
             u.initialize(0.0, values={"invert": invert, "enabled": enabled, "flip": flip})
             assert u.get(["y"]) == [y_expected(2.0, 1.0, invert, flip, enabled)], (invert, flip, enabled)
 
@@ -317,7 +319,7 @@ def write_toml(tmp_path: Path, fmu: Path, parameters: str) -> Path:
 def test_a_toml_scenario_and_start_values_set_booleans(probes, build, tmp_path):
     fmu = probe_fmu(probes, build)
     path = write_toml(tmp_path, fmu, "invert = true, gain = 3.0")
-    want = y_expected(3.0, 1.0, True, False, True) if build == "python" else 0.0
+    want = y_expected(3.0, 1.0, True, False, True)
     for engine in ("python", "native") if build == "native" else ("python",):
         res = api.run_scenario(path, engine=engine)
         assert list(res["p.y"]) == [want] * 3, engine
@@ -367,3 +369,25 @@ def test_ssv_booleans_are_written_and_read(probes):
         ssp._checked(ssp.read_parameter_set(one("Integer", "1")), fmu, "x.ssv")
     with pytest.raises(ScenarioError, match=r"'gain' is Real in FlagProbe\.fmu, given as Boolean"):
         ssp._checked({"gain": True}, fmu, "x.ssv")
+
+
+def flag_ssp(monkeypatch, fmu: Path, out: Path, values: dict) -> Path:
+    """An SSP package of one FlagProbe component "p" with a parameter set of ``values``,
+    written by ssp.py's own writers (its component table pointed at the probe)."""
+    monkeypatch.setattr(ssp, "COMPONENTS", {"p": ("FlagProbe", fp.VARIABLES)})
+    with zipfile.ZipFile(out, "w") as z:
+        z.writestr("SystemStructure.ssd", ssp.xml_bytes(ssp.system_structure([], step=0.1, stop=0.2)))
+        z.write(fmu, "resources/FlagProbe.fmu")
+        z.writestr("resources/p.ssv", ssp.xml_bytes(ssp.parameter_set("p", fp.VARIABLES, values)))
+    return out
+
+
+def test_an_ssp_package_sets_booleans_in_the_driver_and_in_libcosim(probes, monkeypatch, tmp_path):
+    pytest.importorskip("libcosimpy")
+    from lorentz_fmu.cosim.engines.libcosim import simulate_libcosim
+
+    values = {"invert": True, "gain": 3.0}
+    path = flag_ssp(monkeypatch, probes["python"], tmp_path / "flags.ssp", values)
+    want = y_expected(3.0, 1.0, True, False, True)
+    assert list(api.run_scenario(path, output=["p.y"])["p.y"]) == [want] * 3
+    assert list(simulate_libcosim(path, 0.2, 0.1, ["p.y"])["p.y"]) == [want] * 3
