@@ -28,7 +28,7 @@ from fmpy.validation import validate_fmu
 from lorentz_fmu import api, cli, ssp
 from lorentz_fmu.cosim.instance import FmuInstance
 from lorentz_fmu.fmi import flag_probe as fp
-from lorentz_fmu.fmi.variables import flag
+from lorentz_fmu.fmi.variables import Var, check_range, flag
 from lorentz_fmu.scenario import Scenario, ScenarioError, parse_set, validate
 
 HERE = Path(__file__).resolve().parent
@@ -103,9 +103,28 @@ def test_both_builds_declare_the_same_variables(probes):
 
 
 def test_a_boolean_flag_takes_only_a_bool():
-    assert flag("x", True, "a switch").type == "Boolean"
+    x = flag("x", True, "a switch")
+    assert x.type == "Boolean" and x.causality == "parameter" and x.unit == ""
     with pytest.raises(TypeError, match="x: start = 1 must be True or False"):
         flag("x", 1, "a switch")
+    assert check_range(x, False) is None
+    assert check_range(x, 1) == "parameter x = 1 is not a Boolean (valid: x true or false)"
+    with pytest.raises(ValueError, match="variable s: type 'String' is not one of"):
+        Var("s", "parameter", "", "text", "a", type="String")
+
+
+def test_a_boolean_with_a_range_is_a_table_error():
+    from lorentz_fmu.fmi.model_description import complete
+
+    bad = Var("x", "parameter", "", "a switch", True, type="Boolean", max=1)
+    skeleton = (
+        '<fmiModelDescription><ModelVariables><ScalarVariable name="x"><Boolean start="true"/>'
+        "</ScalarVariable></ModelVariables></fmiModelDescription>"
+    )
+    with pytest.raises(ValueError, match="Boolean variable x has a unit or range"):
+        complete(skeleton, [bad], description="", default_experiment={})
+    text = complete(skeleton, [flag("x", True, "a switch")], description="", default_experiment={})
+    assert '<Boolean start="true" />' in text
 
 
 # --- get/set through fmpy ----------------------------------------------------------------------

@@ -71,6 +71,13 @@ class Var:
     open_min: bool = False  # min itself is invalid (the XML's min is inclusive by definition)
     open_max: bool = False  # max itself is invalid
 
+    def __post_init__(self) -> None:
+        if self.type not in TYPES:
+            raise ValueError(f"variable {self.name}: type {self.type!r} is not one of {TYPES}")
+
+
+TYPES = ("Real", "Integer", "Boolean")  # the FMI types the tables, both builds and the host serve
+
 
 def param(name: str, unit: str, start: float, description: str, **kw) -> Var:
     """A fixed Real parameter; angles [rad] are displayed in deg."""
@@ -84,9 +91,6 @@ def flag(name: str, start: bool, description: str, causality: str = "parameter",
     if type(start) is not bool:
         raise TypeError(f"flag {name}: start = {start!r} must be True or False")
     return Var(name, causality, "", description, start, type="Boolean", **kw)
-
-
-TYPES = ("Real", "Integer", "Boolean")
 
 
 def inp(name: str, unit: str, start: float, description: str) -> Var:
@@ -163,6 +167,8 @@ def register(
 
 def range_text(v: Var) -> str:
     """The valid range of a variable as a person reads it, e.g. '0 <= e < 1'."""
+    if v.type == "Boolean":
+        return f"{v.name} true or false"
     lo = "" if v.min is None else f"{v.min:.10g} {'<' if v.open_min else '<='} "
     hi = "" if v.max is None else f" {'<' if v.open_max else '<='} {v.max:.10g}"
     return f"{lo}{v.name}{hi}" if (lo or hi) else f"{v.name} finite"
@@ -170,7 +176,13 @@ def range_text(v: Var) -> str:
 
 def check_range(v: Var, value: float) -> str | None:
     """None if ``value`` is finite and within [min, max]; else one line naming the
-    parameter, its value (with unit) and the valid range."""
+    parameter, its value (with unit) and the valid range. A Boolean must be a bool."""
+    if v.type == "Boolean":
+        return (
+            None
+            if type(value) is bool
+            else f"parameter {v.name} = {value!r} is not a Boolean (valid: {range_text(v)})"
+        )
     unit = f" {v.unit}" if v.unit and v.unit != "1" else ""
     if not math.isfinite(value):
         return f"parameter {v.name} = {value!r}{unit} is not finite (valid: {range_text(v)}{unit})"

@@ -33,12 +33,20 @@ static void refresh(fmu_t *c)
 
 static fmi2Status do_step(fmu_t *c, double t, double h)
 {
-    (void)c, (void)t, (void)h;
+    (void)t, (void)h;
+    c->dirty = 1;
     return fmi2OK;
 }
 
 /* KIND_NOOP: a test unit, like the no-op ones (no kind of its own to collide with real units') */
 const fmu_unit_t FMU_UNIT = {
-    MODEL_IDENTIFIER, MODEL_GUID, KIND_NOOP, NOOP_NVARS, NOOP_VARIABLES, 0, check_parameters, NULL,
-    changed,          refresh,    do_step,   NULL,       NULL,
+    .model_identifier = MODEL_IDENTIFIER,
+    .guid = MODEL_GUID,
+    .kind = KIND_NOOP,
+    .nvars = NOOP_NVARS,
+    .vars = NOOP_VARIABLES,
+    .check_parameters = check_parameters,
+    .changed = changed,
+    .refresh = refresh,
+    .do_step = do_step, /* nothing to integrate: the outputs follow the variables */
 };
