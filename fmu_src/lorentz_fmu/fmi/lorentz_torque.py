@@ -140,8 +140,16 @@ DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": PERIOD, "stepSize": 1.0}
 def parameter_errors(values: dict[str, float]) -> list[str]:
     """Messages for invalid parameters, one line each (empty if all are valid)."""
     errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
+    return errors or sky_errors(values)
+
+
+def sky_errors(values: dict[str, float]) -> list[str]:
+    """Messages for the orbit and sky parameters that are each in range but wrong together
+    (the perigee under the Earth, jd0 outside IGRF-14 for the field models that use it);
+    shared by every unit with LorentzTorque's orbit parameters."""
+    errors = []
     a, e = values["a"], values["e"]
-    if not errors and a * (1.0 - e) < R_EARTH:
+    if a * (1.0 - e) < R_EARTH:
         errors.append(
             f"parameters a = {a!r} m and e = {e!r} put the perigee a(1 - e) = {a * (1 - e):.1f} m "
             f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
@@ -166,6 +174,17 @@ def date_error(jd0: float, field_model: int, t: float, what: str) -> str:
         check_jd(jd0 + t / SECONDS_PER_DAY, what=f"jd0 + {what} ({what} = {t!r} s)")
     except ValueError as exc:
         return str(exc)
+    return ""
+
+
+def input_problem(slave) -> str:
+    """Why the slave's inputs q1..q4, wx..wz cannot give a torque ("" if they can)."""
+    q = (slave.q1, slave.q2, slave.q3, slave.q4)
+    qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
+    if not (math.isfinite(qn) and qn > 0.0):
+        return f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
+    if not (math.isfinite(slave.wx) and math.isfinite(slave.wy) and math.isfinite(slave.wz)):
+        return f"input body rates (wx, wy, wz) = {(slave.wx, slave.wy, slave.wz)} rad/s must be finite"
     return ""
 
 
@@ -321,7 +340,7 @@ class LorentzTorque(GuardedSlave):
             self._orbit_t = t
         st, B_N = self._orbit
         self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(st, B_N), strict=True))
-        why = self._input_problem()
+        why = input_problem(self)
         if why:
             self._reject(why)
             return
@@ -341,16 +360,6 @@ class LorentzTorque(GuardedSlave):
             return
         self._input_error = ""
         self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))
-
-    def _input_problem(self) -> str:
-        """Why the current inputs cannot give a torque ("" if they can)."""
-        q = (self.q1, self.q2, self.q3, self.q4)
-        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        if not (math.isfinite(qn) and qn > 0.0):
-            return f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
-        if not (math.isfinite(self.wx) and math.isfinite(self.wy) and math.isfinite(self.wz)):
-            return f"input body rates (wx, wy, wz) = {(self.wx, self.wy, self.wz)} rad/s must be finite"
-        return ""
 
     def _reject(self, why: str) -> None:
         if why != self._input_error:

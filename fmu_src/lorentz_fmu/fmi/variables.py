@@ -29,6 +29,9 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2": {"kg": 1, "m": 2},
+    "kg/m3": {"kg": 1, "m": -3},
+    "A.m2": {"A": 1, "m": 2},
+    "N.m.s/T2": {"kg": -1, "m": 2, "s": 3, "A": 2},  # (kg m2 s-1) / (kg2 s-4 A-2)
 }
 # unit name -> BaseUnit factor, for units that are not coherent SI: value in SI = factor * value
 # (FMI 2.0 BaseUnit; offset 0). Every other unit has factor 1.

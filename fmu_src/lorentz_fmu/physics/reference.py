@@ -6,7 +6,8 @@ Standard library only: this module ships inside the FMUs.
 
 from dataclasses import dataclass
 
-from .constants import B0_DIPOLE, DEG, MU_EARTH, OMEGA_EARTH
+from .constants import B0_DIPOLE, DEG, MU_EARTH, OMEGA_EARTH, SIGMA_ALUMINIUM
+from .environment import eddy_coefficient_sphere
 
 A = 7128137.0  # m, semi-major axis (750 km altitude)
 E = 0.001  # 1, eccentricity
@@ -80,3 +81,59 @@ class AttitudeParameters:
 
 TORQUE = TorqueParameters()
 ATTITUDE = AttitudeParameters()
+
+
+# The environment torques (issue 13): the reference drum's budget values, MODEL.md "Other torques".
+M_RES = (0.0, 0.0, 0.1)  # A.m2, residual dipole along the spin axis (small satellites: 0.01-1 A.m2)
+SHELL_WALL = 0.002  # m, aluminium shell wall δ for the eddy-current coefficient
+SHELL_RADIUS = 0.6  # m, radius R of the equivalent thin spherical shell
+K_EDDY = eddy_coefficient_sphere(SIGMA_ALUMINIUM, SHELL_WALL, SHELL_RADIUS)  # N.m.s/T2, about 1.90e4
+DRAG_COEFFICIENT = 2.2  # 1, C_D of a convex body in free-molecular flow (Vallado, 4th ed., sec. 8.6.2)
+REFLECTIVITY_COEFFICIENT = 1.3  # 1, C_R between 1 (absorbing) and 2 (mirror); 1.3 a typical painted body
+CP_OFFSET = (0.0, 0.0, 0.05)  # m, centre of pressure from the centre of mass, body frame
+
+
+@dataclass(frozen=True)
+class EnvironmentParameters:
+    """The EnvironmentTorques unit's parameters, SI, under the FMU's names; the defaults are the
+    reference drum. The orbit, field and epoch parameters and d, h are LorentzTorque's (same
+    names and defaults, so that one parameter set binds both units); the switches are 1 (on) or
+    0 (off)."""
+
+    a: float = A  # m
+    e: float = E  # 1
+    inc: float = INC  # rad
+    raan: float = RAAN  # rad
+    argp: float = ARGP  # rad
+    f0: float = F0  # rad
+    mu: float = MU_EARTH  # m3/s2
+    beta_m: float = BETA_M  # rad
+    eta_m0: float = ETA_M0  # rad
+    B0: float = B0_DIPOLE  # T.m3
+    omega_earth: float = OMEGA_EARTH  # rad/s (the dipole and the atmosphere co-rotate)
+    jd0: float = JD0  # d, Julian date (UTC) of t = 0 (the Sun's position always uses it)
+    field_model: int = 1  # 1: the report's dipole; 2: IGRF-14 to degree nmax; 3: IGRF-14's dipole of jd0
+    nmax: int = 13  # degree of the IGRF-14 expansion (field_model 2)
+    orbit_model: int = 1  # 1: Kepler; 2: Kepler with J2's secular drift
+    d: float = D_SHELL  # m, drum diameter (projected area)
+    h: float = H_SHELL  # m, drum length (projected area)
+    Ix: float = INERTIA[0]  # kg.m2
+    Iy: float = INERTIA[1]  # kg.m2
+    Iz: float = INERTIA[2]  # kg.m2
+    m_res_x: float = M_RES[0]  # A.m2
+    m_res_y: float = M_RES[1]  # A.m2
+    m_res_z: float = M_RES[2]  # A.m2
+    k_eddy: float = K_EDDY  # N.m.s/T2
+    CD: float = DRAG_COEFFICIENT  # 1
+    CR: float = REFLECTIVITY_COEFFICIENT  # 1
+    cp_x: float = CP_OFFSET[0]  # m
+    cp_y: float = CP_OFFSET[1]  # m
+    cp_z: float = CP_OFFSET[2]  # m
+    gravity_gradient: bool = True
+    residual_dipole: bool = True
+    eddy_current: bool = True
+    aerodynamic: bool = True
+    solar_pressure: bool = True
+
+
+ENVIRONMENT = EnvironmentParameters()
