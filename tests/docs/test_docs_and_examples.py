@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from lorentz_fmu.fmi import lorentz_torque, rigid_body_attitude
+from lorentz_fmu.fmi import environment_torques, lorentz_torque, rigid_body_attitude
 
 ROOT = Path(__file__).resolve().parents[2]
 VARIABLES_DOC = (ROOT / "docs" / "variables.md").read_text()
@@ -22,6 +22,18 @@ def table_rows(title: str) -> dict[str, tuple[str, str]]:
         for name in re.findall(r"`([^`]+)`", cells[0]):
             rows[name] = (cells[1], cells[2])
     return rows
+
+
+def test_the_environment_table_of_the_docs_matches_the_unit():
+    rows = table_rows("EnvironmentTorques")
+    variables = environment_torques.VARIABLES
+    assert set(rows) == {v.name for v in variables}
+    shared = {v.name: v for v in lorentz_torque.VARIABLES}
+    for v in variables:
+        causality, unit = rows[v.name]
+        assert causality == v.causality, v.name
+        # the rows that say "as LorentzTorque" must be LorentzTorque's own declaration
+        assert unit == (v.unit or v.type) or (unit == "as LorentzTorque" and shared.get(v.name) == v), v.name
 
 
 def test_variable_tables_of_the_docs_match_the_units():

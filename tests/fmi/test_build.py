@@ -22,10 +22,11 @@ def test_cli_build_writes_every_unit(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["ChargedSpacecraft.ssp", "LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
+    units = ["EnvironmentTorques.fmu", "LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
+    assert names == ["ChargedSpacecraft.ssp", *units]
 
 
-@pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude"])
+@pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude", "EnvironmentTorques"])
 def test_model_description_validates_against_the_fmi2_schema(fmu_dir, name):
     schema = etree.XMLSchema(etree.parse(str(SCHEMA)))
     with zipfile.ZipFile(fmu_dir / f"{name}.fmu") as z:
@@ -43,7 +44,7 @@ def test_git_keeps_only_gitkeep_in_build():
     assert proc.stdout.split() == ["build/.gitkeep"]
 
 
-@pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude"])
+@pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude", "EnvironmentTorques"])
 def test_the_fmu_bundles_only_the_runtime_layers(fmu_dir, name):
     # resources/ holds pythonfmu, the entry module and lorentz_fmu's physics/ and fmi/: no
     # driver, CLI, plotting or verification code (they need host libraries, and editing them
