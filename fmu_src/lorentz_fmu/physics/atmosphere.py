@@ -2,7 +2,8 @@
 (4th ed., 2013, sec. 8.6.2, Table 8-4): ρ = ρ0 exp(−(h_ellp − h0)/H) in altitude bands.
 
 The altitude is taken over a sphere of radius 6378.137 km (MODEL.md), not the ellipsoid: at
-the reference orbit's 25° inclination the difference is at most 3.5 km of 88.7 km scale height.
+the reference orbit's 25° inclination the difference is at most 3.8 km (WGS 84 flattening at 25°
+latitude), 4.4% in density at the 88.7 km scale height of 700-800 km.
 Standard library only: this module ships inside the FMUs.
 """
 

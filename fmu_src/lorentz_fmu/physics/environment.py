@@ -39,7 +39,8 @@ def eddy_coefficient_sphere(sigma: float, wall: float, radius: float) -> float:
     Derivation (MODEL.md): in the shell's frame the motional field (W × ρ) × B splits into
     ½ (W × B) × ρ, tangential and divergence-free, and a surface gradient, which the surface
     charge cancels. So K = ½ σ δ (W × B) × ρ, whose moment ½ ∫ ρ × K dA = (2π/3) σ δ R⁴ (W × B).
-    Valid while the skin depth is much larger than δ (σ μ0 ω R δ ≪ 1).
+    Valid while the shell's own induction is small: ω τ ≪ 1 with τ = μ0 σ δ R / 3 (0.06 for the
+    reference drum's shell at 3.56 rad/s, lowering the torque by about (ω τ)², 0.4%).
     """
     return (2.0 * math.pi / 3.0) * sigma * wall * radius**4
 
