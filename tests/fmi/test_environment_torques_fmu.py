@@ -91,7 +91,16 @@ def test_a_switch_zeroes_its_torque_only(environment_fmu):
         u.set(dict(zip(INPUTS, [*q, *w], strict=True)))
         full = read(u)
     with FmuInstance(environment_fmu, "no eddy") as u:
-        u.initialize(0.0, values={"eddy_current": 0})
+        switches = [n for n, v in u.variables.items() if v.type == "Boolean"]
+        assert switches == [
+            "gravity_gradient",
+            "residual_dipole",
+            "eddy_current",
+            "aerodynamic",
+            "solar_pressure",
+        ]
+        assert all(u.variables[n].start in (True, "true") for n in switches)  # on by default
+        u.initialize(0.0, values={"eddy_current": False})
         u.set(dict(zip(INPUTS, [*q, *w], strict=True)))
         part = read(u)
     assert all(part[f"Meddy{a}"] == 0.0 != full[f"Meddy{a}"] for a in "XYZ")
@@ -119,3 +128,19 @@ def test_bad_inputs_discard_the_step_and_keep_the_last_values(environment_fmu, q
         assert u.do_step(1.0, 1.0) == DISCARD
         reasons = [m.message for m in u.messages if m.status == DISCARD]
         assert reasons and text in reasons[-1] and "t = 1.0 s" in reasons[-1]
+
+
+def test_a_rolled_back_step_is_redone_identically(environment_fmu):
+    with FmuInstance(environment_fmu, "environment") as u:
+        u.initialize(0.0, values={"aerodynamic": False})
+        u.set(dict(zip(INPUTS, [0.2, 0.1, -0.3, 0.9, 0.01, 0.02, 3.56], strict=True)))
+        assert u.do_step(0.0, 10.0) == OK
+        state = u.get_state()
+        assert u.do_step(10.0, 10.0) == OK
+        after = read(u)
+        u.set_state(state)
+        assert read(u)["MggX"] != after["MggX"]  # back at t = 10 s
+        assert u.do_step(10.0, 10.0) == OK
+        assert read(u) == after
+        assert after["MaeroX"] == 0.0  # the switch survived the state
+        u.free_state(state)

@@ -15,13 +15,12 @@ from ..physics.environment_unit import (
     ATTITUDE_OUTPUTS,
     ORBIT_OUTPUTS,
     OUTPUTS,
-    SWITCHES,
     EnvironmentUnitModel,
 )
 from ..physics.reference import ENVIRONMENT, PERIOD, EnvironmentParameters
 from . import lorentz_torque as lt
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
-from .variables import Var, check_range, out, param, register
+from .variables import Var, check_range, flag, out, param, register
 
 _LT = {v.name: v for v in lt.VARIABLES}
 _SKY = ("a", "e", "inc", "raan", "argp", "f0", "mu", "beta_m", "eta_m0", "B0", "omega_earth")
@@ -36,10 +35,7 @@ _NONNEG = {"min": 0.0}
 
 
 def _switch(name: str, what: str) -> Var:
-    # Integer 0/1 until the Boolean support of branch wip-bool is merged; then type="Boolean".
-    return Var(
-        name, "parameter", "", f"{what}: 1 on (default), 0 off (output zero)", 1, type="Integer", min=0, max=1
-    )
+    return flag(name, True, f"{what}: true on (default), false off (its outputs are 0)")
 
 
 # What each torque depends on beyond the attitude: (parameters, inputs) at initialization.
@@ -123,13 +119,6 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     """Messages for invalid parameters, one line each (empty if all are valid)."""
     errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
     return errors or lt.sky_errors(values)
-
-
-def _record(slave) -> EnvironmentParameters:
-    """The parameters of ``slave`` as the physics' record (switches as bool)."""
-    values = {n: getattr(slave, n) for n in _PARAMS}
-    values.update({s: bool(values[s]) for s in SWITCHES})
-    return EnvironmentParameters(**values)
 
 
 class EnvironmentTorques(GuardedSlave):
@@ -257,7 +246,9 @@ class EnvironmentTorques(GuardedSlave):
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
         self._valid = not errors
         if self._valid:
-            self._model = EnvironmentUnitModel(_record(self))
+            self._model = EnvironmentUnitModel(
+                EnvironmentParameters(**{n: getattr(self, n) for n in _PARAMS})
+            )
         self._params_changed = False
         self._env_t = None
         return errors

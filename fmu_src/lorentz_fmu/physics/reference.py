@@ -97,8 +97,8 @@ CP_OFFSET = (0.0, 0.0, 0.05)  # m, centre of pressure from the centre of mass, b
 class EnvironmentParameters:
     """The EnvironmentTorques unit's parameters, SI, under the FMU's names; the defaults are the
     reference drum. The orbit, field and epoch parameters and d, h are LorentzTorque's (same
-    names and defaults, so that one parameter set binds both units); the switches are 1 (on) or
-    0 (off)."""
+    names and defaults, so that one parameter set binds both units); a switch off (False) makes
+    that torque zero."""
 
     a: float = A  # m
     e: float = E  # 1
