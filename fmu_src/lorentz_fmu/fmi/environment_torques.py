@@ -4,12 +4,10 @@ solar-pressure torques on the reference drum as an FMI 2.0 CS slave (issue 13).
 The orbit, field and epoch parameters are LorentzTorque's (same names, units, defaults and
 ranges), so one parameter set binds both units and both see the same sky. Thin by design, like
 lorentz_torque: it declares the variables, calls physics/environment_unit.py and stores results;
-outputs are direct feedthrough, evaluated lazily for the current time and inputs.
+outputs are direct feedthrough, evaluated lazily for the current time and inputs (feedthrough.py).
 """
 
 import math
-
-from pythonfmu.enums import Fmi2Status
 
 from ..physics.environment_unit import (
     ATTITUDE_OUTPUTS,
@@ -19,8 +17,8 @@ from ..physics.environment_unit import (
 )
 from ..physics.reference import ENVIRONMENT, PERIOD, EnvironmentParameters
 from . import lorentz_torque as lt
-from .guard import GuardedSlave, Mode, finite_number, vars_errors
-from .variables import Var, check_range, flag, out, param, register
+from .feedthrough import FeedthroughSlave, input_problem
+from .variables import Var, check_range, flag, out, param
 
 _LT = {v.name: v for v in lt.VARIABLES}
 _SKY = ("a", "e", "inc", "raan", "argp", "f0", "mu", "beta_m", "eta_m0", "B0", "omega_earth")
@@ -100,9 +98,7 @@ VARIABLES: list[Var] = [
     out("sunZ", "1", "Unit vector from the satellite to the Sun in N, Z", (), _SUN),
     out("illumination", "1", "1 lit, 0 in the Earth's cylindrical shadow", (), _SUN),
 ]
-_STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
-_INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")
 _OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
 assert _OUTPUTS == OUTPUTS, "the FMU's outputs are the pipeline's, in order"
 assert set(_PARAMS) == set(EnvironmentParameters.__dataclass_fields__), "one parameter record"
@@ -121,127 +117,18 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     return errors or lt.sky_errors(values)
 
 
-class EnvironmentTorques(GuardedSlave):
+class EnvironmentTorques(FeedthroughSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
+    VARIABLES = VARIABLES
+    NO_INPUT_OUTPUTS = ORBIT_OUTPUTS
+    SCALE_HINT = "check a, mu"
+    _parameter_errors = staticmethod(parameter_errors)
 
     def __init__(self, **kwargs):
+        self._env_t: float | None = None  # s, the time of the cached environment
         super().__init__(**kwargs)
-        for v in VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
-        # NaN until a valid evaluation: the guard refuses to report a value never computed.
-        self._values = dict.fromkeys(_OUTPUTS, math.nan)
-        self._dirty = True  # outputs must be re-evaluated
-        self._params_changed = True
-        self._valid = False  # parameters checked and good
-        self._env_t: float | None = None
-        self._stop_time: float | None = None  # s, from fmi2SetupExperiment
-        self._input_error = ""
-        self._warned_norm = False
-        register(self, VARIABLES, self._getter, self._setter)
 
-    # --- FMI seam -----------------------------------------------------------------------
-    def _getter(self, name: str):
-        if name not in self._values:
-            return lambda: getattr(self, name)
-
-        def get() -> float:
-            if self._dirty:
-                self._evaluate()
-            return self._values[name]
-
-        return get
-
-    def _setter(self, name: str):
-        is_input = name in _INPUTS
-
-        def set_(value) -> None:
-            setattr(self, name, value)
-            self._dirty = True
-            if not is_input:
-                self._params_changed = True
-
-        return set_
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        super().setup_experiment(start_time, stop_time, tolerance)
-        self._stop_time = None if stop_time is None else float(stop_time)
-        self._dirty = True
-
-    def _exit_initialization(self) -> None:
-        errors = self._check_parameters()
-        if not errors:
-            # Under IGRF every time of the run must be inside its years (lorentz_torque's rule).
-            times = {"startTime": self._t} | (
-                {} if self._stop_time is None else {"stopTime": self._stop_time}
-            )
-            errors += [
-                m for what, t in times.items() if (m := lt.date_error(self.jd0, self.field_model, t, what))
-            ]
-        if not errors:
-            self._evaluate()
-            bad = [n for n in ORBIT_OUTPUTS if not math.isfinite(self._values[n])]
-            if bad:
-                errors.append(
-                    f"the parameters give a non-finite {', '.join(bad)} at t = {self._t!r} s "
-                    "(check a, mu: they are too large for double precision)"
-                )
-        if errors:
-            self.refuse("fmi2ExitInitializationMode", errors)
-
-    def _do_step(self, current_time: float, step_size: float) -> bool:
-        if self._dirty:  # the master set inputs without reading the outputs: check them now
-            self._evaluate()
-        if self._input_error:
-            self.log(f"doStep at t = {current_time!r} s discarded: {self._input_error}", Fmi2Status.discard)
-            return False
-        why = lt.date_error(self.jd0, self.field_model, current_time + step_size, "t")
-        if why:
-            self.log(
-                f"doStep at t = {current_time!r} s, h = {step_size!r} s discarded: {why}", Fmi2Status.discard
-            )
-            return False
-        self._t = current_time + step_size
-        self._dirty = True
-        return True
-
-    def _no_value_reason(self) -> str:
-        if not self._valid:
-            return "; ".join(self._check_parameters())
-        return self._input_error
-
-    def _state(self) -> dict:
-        return {
-            "t": self._t,
-            "warned_norm": self._warned_norm,
-            "vars": {n: getattr(self, n) for n in _STATE_VARS},
-        }
-
-    def _state_errors(self, state: dict) -> list[str]:
-        errors = vars_errors(state["vars"], VARIABLES, _STATE_VARS)
-        if not finite_number(state["t"]):
-            errors.append(f"t = {state['t']!r} s is not a finite time")
-        if type(state["warned_norm"]) is not bool:
-            errors.append(f"warned_norm = {state['warned_norm']!r} is not a Boolean")
-        if not errors and state["mode"] >= Mode.STEP_COMPLETE:
-            values = {n: state["vars"][n] for n in _PARAMS}
-            errors += parameter_errors(values)
-            if not errors and (why := lt.date_error(values["jd0"], values["field_model"], state["t"], "t")):
-                errors.append(why)
-        return errors
-
-    def _apply_state(self, state: dict) -> None:
-        values = state["vars"]
-        if any(getattr(self, n) != values[n] for n in _PARAMS):
-            self._params_changed = True
-        for n, value in values.items():
-            setattr(self, n, value)
-        self._t = float(state["t"])
-        self._warned_norm = state["warned_norm"]
-        self._dirty = True
-
-    # --- physics calls ------------------------------------------------------------------
     def _check_parameters(self) -> list[str]:
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
         self._valid = not errors
@@ -254,8 +141,6 @@ class EnvironmentTorques(GuardedSlave):
         return errors
 
     def _evaluate(self) -> None:
-        """Fill self._values for the current time and inputs; on bad input keep the last
-        valid values and record why in self._input_error."""
         if self._params_changed:
             self._check_parameters()
         self._dirty = False
@@ -271,28 +156,14 @@ class EnvironmentTorques(GuardedSlave):
                 return
             self._env_t = t
         self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(self._env), strict=True))
-        why = lt.input_problem(self)
+        why = input_problem(self)
         if why:
             self._reject(why)
             return
-        q = (self.q1, self.q2, self.q3, self.q4)
-        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        if abs(qn - 1.0) > lt.QUAT_NORM_TOL and not self._warned_norm:
-            self._warned_norm = True
-            self.log(
-                f"input quaternion norm {qn!r} is off 1 by more than {lt.QUAT_NORM_TOL:g}; "
-                "it is normalized (logged once)",
-                Fmi2Status.warning,
-            )
-        q_unit = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
-        values = self._model.attitude_outputs(q_unit, (self.wx, self.wy, self.wz), self._env)
+        w_B = (self.wx, self.wy, self.wz)
+        values = self._model.attitude_outputs(self._unit_quaternion(), w_B, self._env)
         if not all(math.isfinite(x) for x in values):
             self._reject(f"non-finite torque at t = {t!r} s (check the inertia, m_res, k_eddy, cp)")
             return
         self._input_error = ""
         self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))
-
-    def _reject(self, why: str) -> None:
-        if why != self._input_error:
-            self.log(why + "; outputs keep their last valid values", Fmi2Status.warning)
-        self._input_error = why

@@ -1,23 +1,20 @@
 """LorentzTorque: orbit, geomagnetic field and electric torque as an FMI 2.0 CS slave.
 
 Thin by design: it declares the variables, calls the physics and stores results.
-Direct feedthrough: outputs are evaluated lazily from the current time, parameters and
-inputs, so fmi2GetReal after fmi2SetReal returns the torque for the inputs just set,
-without a doStep; after doStep(t, h) they belong to t + h.
+Direct feedthrough (fmi/feedthrough.py): outputs are evaluated lazily from the current time,
+parameters and inputs, so fmi2GetReal after fmi2SetReal returns the torque for the inputs
+just set, without a doStep; after doStep(t, h) they belong to t + h.
 """
 
 import math
 
-from pythonfmu.enums import Fmi2Status
-
 from ..physics import sky
 from ..physics.constants import R_EARTH
-from ..physics.epoch import SECONDS_PER_DAY
-from ..physics.igrf import check_jd, load_coefficients
+from ..physics.igrf import load_coefficients
 from ..physics.reference import PERIOD, TORQUE, TorqueParameters
 from ..physics.torque_unit import ATTITUDE_OUTPUTS, ORBIT_OUTPUTS, OUTPUTS, TorqueUnitModel
-from .guard import GuardedSlave, Mode, finite_number, vars_errors
-from .variables import Var, check_range, inp, out, param, register
+from .feedthrough import QUAT_NORM_TOL, FeedthroughSlave, date_error, input_problem
+from .variables import Var, check_range, inp, out, param
 
 # pythonfmu imports the bundled package once per process, from the first instance's unzipped
 # folder, which the importer may delete while later instances run (fmpy's simulate_fmu, the
@@ -122,12 +119,10 @@ VARIABLES: list[Var] = [
         max=2,
     ),
 ]
-_STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
-_INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")
 _OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
 assert _OUTPUTS == OUTPUTS, "the FMU's outputs are the pipeline's, in order"
-QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
+__all__ = ["QUAT_NORM_TOL", "VARIABLES", "LorentzTorque", "date_error", "input_problem", "sky_errors"]
 
 DESCRIPTION = (
     "Orbit (Kepler, optionally with J2's secular drift), geomagnetic field (the report's tilted "
@@ -165,151 +160,17 @@ def sky_errors(values: dict[str, float]) -> list[str]:
     return errors
 
 
-def date_error(jd0: float, field_model: int, t: float, what: str) -> str:
-    """Why IGRF-14 cannot be evaluated at t [s] after jd0 [d] ("" if it can, or if the field
-    model does not evaluate the coefficients after t = 0: only field_model 2 does)."""
-    if field_model != 2:
-        return ""
-    try:
-        check_jd(jd0 + t / SECONDS_PER_DAY, what=f"jd0 + {what} ({what} = {t!r} s)")
-    except ValueError as exc:
-        return str(exc)
-    return ""
-
-
-def input_problem(slave) -> str:
-    """Why the slave's inputs q1..q4, wx..wz cannot give a torque ("" if they can)."""
-    q = (slave.q1, slave.q2, slave.q3, slave.q4)
-    qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-    if not (math.isfinite(qn) and qn > 0.0):
-        return f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
-    if not (math.isfinite(slave.wx) and math.isfinite(slave.wy) and math.isfinite(slave.wz)):
-        return f"input body rates (wx, wy, wz) = {(slave.wx, slave.wy, slave.wz)} rad/s must be finite"
-    return ""
-
-
-class LorentzTorque(GuardedSlave):
+class LorentzTorque(FeedthroughSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
+    VARIABLES = VARIABLES
+    NO_INPUT_OUTPUTS = ORBIT_OUTPUTS
+    SCALE_HINT = "check a, mu, B0"
+    _parameter_errors = staticmethod(parameter_errors)
 
     def __init__(self, **kwargs):
+        self._orbit_t: float | None = None  # s, the time of the cached orbit state
         super().__init__(**kwargs)
-        for v in VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
-        # NaN until a valid evaluation: the guard refuses to report a value never computed.
-        self._values = dict.fromkeys(_OUTPUTS, math.nan)
-        self._dirty = True  # outputs must be re-evaluated
-        self._params_changed = True
-        self._valid = False  # parameters checked and good
-        self._orbit_t: float | None = None
-        self._stop_time: float | None = None  # s, from fmi2SetupExperiment
-        self._input_error = ""
-        self._warned_norm = False
-        register(self, VARIABLES, self._getter, self._setter)
-
-    # --- FMI seam -----------------------------------------------------------------------
-    def _getter(self, name: str):
-        if name not in self._values:
-            return lambda: getattr(self, name)
-
-        def get() -> float:
-            if self._dirty:
-                self._evaluate()
-            return self._values[name]
-
-        return get
-
-    def _setter(self, name: str):
-        is_input = name in _INPUTS
-
-        def set_(value) -> None:
-            setattr(self, name, value)
-            self._dirty = True
-            if not is_input:
-                self._params_changed = True
-
-        return set_
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        super().setup_experiment(start_time, stop_time, tolerance)
-        self._stop_time = None if stop_time is None else float(stop_time)
-        self._dirty = True
-
-    def _exit_initialization(self) -> None:
-        errors = self._check_parameters()
-        if not errors:
-            # Under IGRF every time of the run must be inside its years: the start and, if the
-            # importer gave one, the stop (a later step beyond them is a Discard, _do_step).
-            times = {"startTime": self._t} | (
-                {} if self._stop_time is None else {"stopTime": self._stop_time}
-            )
-            errors += [
-                m for what, t in times.items() if (m := date_error(self.jd0, self.field_model, t, what))
-            ]
-        if not errors:
-            # The parameters' scale can overflow the field or the orbit (e.g. B0 = 1e308).
-            self._evaluate()
-            bad = [n for n in ORBIT_OUTPUTS if not math.isfinite(self._values[n])]
-            if bad:
-                errors.append(
-                    f"the parameters give a non-finite {', '.join(bad)} at t = {self._t!r} s "
-                    "(check a, mu, B0: they are too large for double precision)"
-                )
-        if errors:
-            self.refuse("fmi2ExitInitializationMode", errors)
-
-    def _do_step(self, current_time: float, step_size: float) -> bool:
-        if self._dirty:  # the master set inputs without reading the outputs: check them now
-            self._evaluate()
-        if self._input_error:
-            self.log(f"doStep at t = {current_time!r} s discarded: {self._input_error}", Fmi2Status.discard)
-            return False
-        why = date_error(self.jd0, self.field_model, current_time + step_size, "t")
-        if why:  # the outputs at t + h would need IGRF beyond its years
-            self.log(
-                f"doStep at t = {current_time!r} s, h = {step_size!r} s discarded: {why}", Fmi2Status.discard
-            )
-            return False
-        self._t = current_time + step_size
-        self._dirty = True
-        return True
-
-    def _no_value_reason(self) -> str:
-        if not self._valid:
-            return "; ".join(self._check_parameters())
-        return self._input_error
-
-    def _state(self) -> dict:
-        return {
-            "t": self._t,
-            "warned_norm": self._warned_norm,
-            "vars": {n: getattr(self, n) for n in _STATE_VARS},
-        }
-
-    def _state_errors(self, state: dict) -> list[str]:
-        errors = vars_errors(state["vars"], VARIABLES, _STATE_VARS)
-        if not finite_number(state["t"]):
-            errors.append(f"t = {state['t']!r} s is not a finite time")
-        if type(state["warned_norm"]) is not bool:
-            errors.append(f"warned_norm = {state['warned_norm']!r} is not a Boolean")
-        if not errors and state["mode"] >= Mode.STEP_COMPLETE:
-            values = {n: state["vars"][n] for n in _PARAMS}
-            errors += parameter_errors(values)
-            if not errors and (why := date_error(values["jd0"], values["field_model"], state["t"], "t")):
-                errors.append(why)
-        return errors
-
-    def _apply_state(self, state: dict) -> None:
-        values = state["vars"]
-        # A rollback restores the same parameters: keep the checked model and its orbit cache.
-        if any(getattr(self, n) != values[n] for n in _PARAMS):
-            self._params_changed = True
-        for n, value in values.items():
-            setattr(self, n, value)
-        self._t = float(state["t"])
-        self._warned_norm = state["warned_norm"]
-        self._dirty = True
 
     # --- physics calls ------------------------------------------------------------------
     def _check_parameters(self) -> list[str]:
@@ -344,24 +205,10 @@ class LorentzTorque(GuardedSlave):
         if why:
             self._reject(why)
             return
-        q = (self.q1, self.q2, self.q3, self.q4)
-        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        if abs(qn - 1.0) > QUAT_NORM_TOL and not self._warned_norm:
-            self._warned_norm = True
-            self.log(
-                f"input quaternion norm {qn!r} is off 1 by more than {QUAT_NORM_TOL:g}; "
-                "it is normalized (logged once)",
-                Fmi2Status.warning,
-            )
-        q_unit = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
+        q_unit = self._unit_quaternion()
         values = self._model.attitude_outputs(q_unit, (self.wx, self.wy, self.wz), st, B_N)
         if not all(math.isfinite(x) for x in values):
             self._reject(f"non-finite torque at t = {t!r} s (check Q, d, h)")
             return
         self._input_error = ""
         self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))
-
-    def _reject(self, why: str) -> None:
-        if why != self._input_error:
-            self.log(why + "; outputs keep their last valid values", Fmi2Status.warning)
-        self._input_error = why
