@@ -21,9 +21,8 @@ from .feedthrough import FeedthroughSlave, input_problem
 from .variables import Var, check_range, flag, out, param
 
 _LT = {v.name: v for v in lt.VARIABLES}
-_SKY = ("a", "e", "inc", "raan", "argp", "f0", "mu", "beta_m", "eta_m0", "B0", "omega_earth")
-_SKY += ("jd0", "field_model", "nmax", "orbit_model")
 _ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu", "orbit_model")
+_SKY = (*_ORBIT[:-1], "beta_m", "eta_m0", "B0", "omega_earth", "jd0", "field_model", "nmax", "orbit_model")
 _FIELD = (*_ORBIT, "beta_m", "eta_m0", "B0", "omega_earth", "jd0", "field_model", "nmax")
 _SUN = (*_ORBIT, "jd0")
 _Q = ("q1", "q2", "q3", "q4")
@@ -125,7 +124,7 @@ class EnvironmentTorques(FeedthroughSlave):
     SCALE_HINT = "check a, mu"
     _parameter_errors = staticmethod(parameter_errors)
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs) -> None:
         self._env_t: float | None = None  # s, the time of the cached environment
         super().__init__(**kwargs)
 

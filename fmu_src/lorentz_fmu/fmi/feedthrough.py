@@ -60,7 +60,7 @@ class FeedthroughSlave(GuardedSlave):
         cls._INPUTS = frozenset(v.name for v in table if v.causality == "input")
         cls._OUTPUTS = tuple(v.name for v in table if v.causality == "output")
 
-    def __init__(self, **kwargs):
+    def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
         for v in self.VARIABLES:
             if v.causality != "output":
