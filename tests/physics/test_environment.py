@@ -272,7 +272,7 @@ def test_drum_projected_area_against_a_silhouette_count():
     for angle in np.radians([0.0, 20.0, 45.0, 70.0, 90.0]):
         flow = np.array([math.sin(angle), 0.0, math.cos(angle)])
         e1 = np.array([math.cos(angle), 0.0, -math.sin(angle)])  # in the plane, with e2 = y
-        s = np.linspace(-1.2, 1.2, 801)
+        s = np.linspace(-1.2, 1.2, 401)
         X, Y = np.meshgrid(s, s, indexing="ij")
         points = X[..., None] * e1 + Y[..., None] * np.array([0.0, 1.0, 0.0])
         # the line p + λ flow meets the solid cylinder |xy| <= d/2, |z| <= h/2 if the λ

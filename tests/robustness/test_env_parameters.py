@@ -47,22 +47,42 @@ from lorentz_fmu.cosim.instance import FmuInstance
 
 path, cases = sys.argv[1], json.loads(sys.argv[2])
 out = []
-for name, value in cases:
-    value = float(value) if isinstance(value, str) else value  # "nan", "inf" travel as text
+for values in cases:
+    # "nan", "inf" travel as text
+    values = {k: float(v) if isinstance(v, str) else v for k, v in values.items()}
     with FmuInstance(path, "environment") as u:
         try:
-            u.initialize(0.0, values={name: value})
-            out.append([name, "accepted"])
+            u.initialize(0.0, values=values)
+            out.append("accepted")
         except FMICallException as exc:
-            out.append([name, exc.status, [m.message for m in u.messages if m.status == 3]])
+            out.append([m.message for m in u.messages if m.status == 3])
 print(json.dumps(out))
 """
 
+# Parameters each in range but wrong together: LorentzTorque's checks (sky_errors), shared.
+COMBINED = [
+    ({"a": 7.0e6, "e": 0.2}, ["perigee", "a = 7000000.0 m", "e = 0.2", "6378137 m"]),
+    ({"field_model": 2, "jd0": 2400000.5}, ["jd0", "2400000.5"]),
+]
 
-def run_cases(fmu, cases):
-    wire = [[n, str(v) if isinstance(v, float) and not math.isfinite(v) else v] for n, v in cases]
+
+@pytest.fixture(scope="module")
+def refusals(fmu_dir) -> list:
+    """The logged errors of one child process that initializes one instance per case: every
+    bad single parameter, then the COMBINED cases (about 50 refused instances in a row)."""
+    cases = [{n: v} for n, v, _ in bad_values()] + [values for values, _ in COMBINED]
+    wire = [
+        {k: str(v) if isinstance(v, float) and not math.isfinite(v) else v for k, v in c.items()}
+        for c in cases
+    ]
     proc = subprocess.run(
-        [sys.executable, "-c", textwrap.dedent(CHILD), str(fmu), json.dumps(wire)],
+        [
+            sys.executable,
+            "-c",
+            textwrap.dedent(CHILD),
+            str(fmu_dir / "EnvironmentTorques.fmu"),
+            json.dumps(wire),
+        ],
         capture_output=True,
         text=True,
         timeout=300,
@@ -71,35 +91,18 @@ def run_cases(fmu, cases):
     return json.loads(proc.stdout)
 
 
-def test_every_bad_parameter_is_refused_with_a_message_naming_it(fmu_dir):
+def test_every_bad_parameter_is_refused_with_a_message_naming_it(refusals):
     cases = bad_values()
     assert len(cases) > 40  # every parameter, both sides of each range
-    results = run_cases(fmu_dir / "EnvironmentTorques.fmu", [(n, v) for n, v, _ in cases])
-    for (name, value, text), result in zip(cases, results, strict=True):
-        assert result[0] == name and result[1] != "accepted", (name, value)
-        (message,) = result[2]  # exactly one line, for the one bad parameter
+    for (name, value, text), result in zip(cases, refusals, strict=False):
+        assert result != "accepted", (name, value)
+        (message,) = result  # exactly one line, for the one bad parameter
         assert text in message and "valid:" in message, (name, value, message)
         assert message.startswith("fmi2ExitInitializationMode: parameter "), message
 
 
-@pytest.mark.parametrize(
-    ("values", "texts"),
-    [
-        ({"a": 7.0e6, "e": 0.2}, ["perigee", "a = 7000000.0 m", "e = 0.2", "6378137 m"]),
-        ({"field_model": 2, "jd0": 2400000.5}, ["jd0", "2400000.5"]),
-    ],
-)
-def test_combined_orbit_and_epoch_checks_are_lorentz_torques(fmu_dir, values, texts):
-    code = f"""
-from fmpy.fmi1 import FMICallException
-from lorentz_fmu.cosim.instance import FmuInstance
-with FmuInstance({str(fmu_dir / "EnvironmentTorques.fmu")!r}, "environment") as u:
-    try:
-        u.initialize(0.0, values={values!r})
-    except FMICallException:
-        print("\\n".join(m.message for m in u.messages if m.status == 3))
-"""
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
-    assert proc.returncode == 0, proc.stderr[-2000:]
-    lines = proc.stdout.strip().splitlines()
-    assert len(lines) == 1 and all(t in lines[0] for t in texts), lines
+def test_combined_orbit_and_epoch_checks_are_lorentz_torques(refusals):
+    for (values, texts), result in zip(COMBINED, refusals[-len(COMBINED) :], strict=True):
+        assert result != "accepted", values
+        (message,) = result
+        assert all(t in message for t in texts), message
