@@ -124,10 +124,6 @@ class EnvironmentTorques(FeedthroughSlave):
     SCALE_HINT = "check a, mu"
     _parameter_errors = staticmethod(parameter_errors)
 
-    def __init__(self, **kwargs) -> None:
-        self._env_t: float | None = None  # s, the time of the cached environment
-        super().__init__(**kwargs)
-
     def _check_parameters(self) -> list[str]:
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
         self._valid = not errors
@@ -136,33 +132,21 @@ class EnvironmentTorques(FeedthroughSlave):
                 EnvironmentParameters(**{n: getattr(self, n) for n in _PARAMS})
             )
         self._params_changed = False
-        self._env_t = None
         return errors
 
     def _evaluate(self) -> None:
-        if self._params_changed:
-            self._check_parameters()
-        self._dirty = False
-        if not self._valid:
+        env = self._attitude_free("environment")
+        if env is None:
             return
-        t = self._t
-        if self._env_t != t:
-            try:
-                self._env = self._model.environment(t)
-            except ValueError as exc:  # IGRF-14 outside its years (field_model 2): no value at t
-                self._values.update(dict.fromkeys(_OUTPUTS, math.nan))
-                self._reject(str(exc))
-                return
-            self._env_t = t
-        self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(self._env), strict=True))
+        self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(env), strict=True))
         why = input_problem(self)
         if why:
             self._reject(why)
             return
         w_B = (self.wx, self.wy, self.wz)
-        values = self._model.attitude_outputs(self._unit_quaternion(), w_B, self._env)
+        values = self._model.attitude_outputs(self._unit_quaternion(), w_B, env)
         if not all(math.isfinite(x) for x in values):
-            self._reject(f"non-finite torque at t = {t!r} s (check the inertia, m_res, k_eddy, cp)")
+            self._reject(f"non-finite torque at t = {self._t!r} s (check the inertia, m_res, k_eddy, cp)")
             return
         self._input_error = ""
         self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))

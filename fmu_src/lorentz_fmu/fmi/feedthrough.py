@@ -73,6 +73,7 @@ class FeedthroughSlave(GuardedSlave):
         self._stop_time: float | None = None  # s, from fmi2SetupExperiment
         self._input_error = ""
         self._warned_norm = False
+        self._cache_key: tuple | None = None  # (t, model) of the attitude-free part in _cache
         register(self, self.VARIABLES, self._getter, self._setter)
 
     # --- for subclasses -----------------------------------------------------------------
@@ -82,12 +83,13 @@ class FeedthroughSlave(GuardedSlave):
         raise NotImplementedError
 
     def _check_parameters(self) -> list[str]:
-        """Check the present parameters, set self._valid and, if valid, the model."""
+        """Check the present parameters, set self._valid and, if valid, a new self._model."""
         raise NotImplementedError
 
     def _evaluate(self) -> None:
-        """Fill self._values for the current time and inputs; on bad input keep the last
-        valid values and record why (:meth:`_reject`)."""
+        """Fill self._values for the current time and inputs (start with
+        :meth:`_attitude_free`); on bad input keep the last valid values and record why
+        (:meth:`_reject`)."""
         raise NotImplementedError
 
     # --- FMI seam -----------------------------------------------------------------------
@@ -194,6 +196,27 @@ class FeedthroughSlave(GuardedSlave):
         self._dirty = True
 
     # --- helpers for _evaluate ------------------------------------------------------------
+    def _attitude_free(self, method: str):
+        """What the outputs need at the current time t besides the inputs, the model's
+        ``method``(t), kept until the time or the checked model changes (a rollback keeps
+        both). None if the parameters are invalid, or if the method raises ValueError (IGRF-14
+        outside its years: every output becomes NaN and the reason is recorded)."""
+        if self._params_changed:
+            self._check_parameters()
+        self._dirty = False
+        if not self._valid:
+            return None
+        key = (self._t, self._model)
+        if self._cache_key is None or self._cache_key[0] != key[0] or self._cache_key[1] is not key[1]:
+            try:
+                self._cache = getattr(self._model, method)(self._t)
+            except ValueError as exc:
+                self._values.update(dict.fromkeys(self._OUTPUTS, math.nan))
+                self._reject(str(exc))
+                return None
+            self._cache_key = key
+        return self._cache
+
     def _unit_quaternion(self) -> tuple[float, float, float, float]:
         """1: the input quaternion normalized (its norm finite and non-zero: check
         :func:`input_problem` first); a norm off 1 by more than QUAT_NORM_TOL is logged once."""

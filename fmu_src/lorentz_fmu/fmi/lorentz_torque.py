@@ -168,10 +168,6 @@ class LorentzTorque(FeedthroughSlave):
     SCALE_HINT = "check a, mu, B0"
     _parameter_errors = staticmethod(parameter_errors)
 
-    def __init__(self, **kwargs):
-        self._orbit_t: float | None = None  # s, the time of the cached orbit state
-        super().__init__(**kwargs)
-
     # --- physics calls ------------------------------------------------------------------
     def _check_parameters(self) -> list[str]:
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
@@ -179,27 +175,16 @@ class LorentzTorque(FeedthroughSlave):
         if self._valid:
             self._model = TorqueUnitModel(TorqueParameters(**{n: getattr(self, n) for n in _PARAMS}))
         self._params_changed = False
-        self._orbit_t = None
         return errors
 
     def _evaluate(self) -> None:
         """Fill self._values for the current time and inputs; on bad input keep the last
         valid values and record why in self._input_error."""
-        if self._params_changed:
-            self._check_parameters()
-        self._dirty = False
-        if not self._valid:
+        orbit = self._attitude_free("orbit")
+        if orbit is None:
             return
         t = self._t
-        if self._orbit_t != t:
-            try:
-                self._orbit = self._model.orbit(t)
-            except ValueError as exc:  # IGRF-14 outside its years (field_model 2): no value at t
-                self._values.update(dict.fromkeys(_OUTPUTS, math.nan))
-                self._reject(str(exc))
-                return
-            self._orbit_t = t
-        st, B_N = self._orbit
+        st, B_N = orbit
         self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(st, B_N), strict=True))
         why = input_problem(self)
         if why:
