@@ -1,23 +1,20 @@
 """LorentzTorque: orbit, geomagnetic field and electric torque as an FMI 2.0 CS slave.
 
 Thin by design: it declares the variables, calls the physics and stores results.
-Direct feedthrough: outputs are evaluated lazily from the current time, parameters and
-inputs, so fmi2GetReal after fmi2SetReal returns the torque for the inputs just set,
-without a doStep; after doStep(t, h) they belong to t + h.
+Direct feedthrough (fmi/feedthrough.py): outputs are evaluated lazily from the current time,
+parameters and inputs, so fmi2GetReal after fmi2SetReal returns the torque for the inputs
+just set, without a doStep; after doStep(t, h) they belong to t + h.
 """
 
 import math
 
-from pythonfmu.enums import Fmi2Status
-
 from ..physics import sky
 from ..physics.constants import R_EARTH
-from ..physics.epoch import SECONDS_PER_DAY
-from ..physics.igrf import check_jd, load_coefficients
+from ..physics.igrf import load_coefficients
 from ..physics.reference import PERIOD, TORQUE, TorqueParameters
 from ..physics.torque_unit import ATTITUDE_OUTPUTS, ORBIT_OUTPUTS, OUTPUTS, TorqueUnitModel
-from .guard import GuardedSlave, Mode, finite_number, vars_errors
-from .variables import Var, check_range, inp, out, param, register
+from .feedthrough import QUAT_NORM_TOL, FeedthroughSlave, date_error, input_problem
+from .variables import Var, check_range, inp, out, param
 
 # pythonfmu imports the bundled package once per process, from the first instance's unzipped
 # folder, which the importer may delete while later instances run (fmpy's simulate_fmu, the
@@ -122,12 +119,10 @@ VARIABLES: list[Var] = [
         max=2,
     ),
 ]
-_STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
-_INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")
 _OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
 assert _OUTPUTS == OUTPUTS, "the FMU's outputs are the pipeline's, in order"
-QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
+__all__ = ["QUAT_NORM_TOL", "VARIABLES", "LorentzTorque", "date_error", "input_problem", "sky_errors"]
 
 DESCRIPTION = (
     "Orbit (Kepler, optionally with J2's secular drift), geomagnetic field (the report's tilted "
@@ -140,8 +135,16 @@ DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": PERIOD, "stepSize": 1.0}
 def parameter_errors(values: dict[str, float]) -> list[str]:
     """Messages for invalid parameters, one line each (empty if all are valid)."""
     errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
+    return errors or sky_errors(values)
+
+
+def sky_errors(values: dict[str, float]) -> list[str]:
+    """Messages for the orbit and sky parameters that are each in range but wrong together
+    (the perigee under the Earth, jd0 outside IGRF-14 for the field models that use it);
+    shared by every unit with LorentzTorque's orbit parameters."""
+    errors = []
     a, e = values["a"], values["e"]
-    if not errors and a * (1.0 - e) < R_EARTH:
+    if a * (1.0 - e) < R_EARTH:
         errors.append(
             f"parameters a = {a!r} m and e = {e!r} put the perigee a(1 - e) = {a * (1 - e):.1f} m "
             f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
@@ -157,140 +160,13 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     return errors
 
 
-def date_error(jd0: float, field_model: int, t: float, what: str) -> str:
-    """Why IGRF-14 cannot be evaluated at t [s] after jd0 [d] ("" if it can, or if the field
-    model does not evaluate the coefficients after t = 0: only field_model 2 does)."""
-    if field_model != 2:
-        return ""
-    try:
-        check_jd(jd0 + t / SECONDS_PER_DAY, what=f"jd0 + {what} ({what} = {t!r} s)")
-    except ValueError as exc:
-        return str(exc)
-    return ""
-
-
-class LorentzTorque(GuardedSlave):
+class LorentzTorque(FeedthroughSlave):
     author = "lorentz-fmu"
     description = DESCRIPTION
-
-    def __init__(self, **kwargs):
-        super().__init__(**kwargs)
-        for v in VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
-        # NaN until a valid evaluation: the guard refuses to report a value never computed.
-        self._values = dict.fromkeys(_OUTPUTS, math.nan)
-        self._dirty = True  # outputs must be re-evaluated
-        self._params_changed = True
-        self._valid = False  # parameters checked and good
-        self._orbit_t: float | None = None
-        self._stop_time: float | None = None  # s, from fmi2SetupExperiment
-        self._input_error = ""
-        self._warned_norm = False
-        register(self, VARIABLES, self._getter, self._setter)
-
-    # --- FMI seam -----------------------------------------------------------------------
-    def _getter(self, name: str):
-        if name not in self._values:
-            return lambda: getattr(self, name)
-
-        def get() -> float:
-            if self._dirty:
-                self._evaluate()
-            return self._values[name]
-
-        return get
-
-    def _setter(self, name: str):
-        is_input = name in _INPUTS
-
-        def set_(value) -> None:
-            setattr(self, name, value)
-            self._dirty = True
-            if not is_input:
-                self._params_changed = True
-
-        return set_
-
-    def setup_experiment(self, start_time, stop_time=None, tolerance=None):
-        super().setup_experiment(start_time, stop_time, tolerance)
-        self._stop_time = None if stop_time is None else float(stop_time)
-        self._dirty = True
-
-    def _exit_initialization(self) -> None:
-        errors = self._check_parameters()
-        if not errors:
-            # Under IGRF every time of the run must be inside its years: the start and, if the
-            # importer gave one, the stop (a later step beyond them is a Discard, _do_step).
-            times = {"startTime": self._t} | (
-                {} if self._stop_time is None else {"stopTime": self._stop_time}
-            )
-            errors += [
-                m for what, t in times.items() if (m := date_error(self.jd0, self.field_model, t, what))
-            ]
-        if not errors:
-            # The parameters' scale can overflow the field or the orbit (e.g. B0 = 1e308).
-            self._evaluate()
-            bad = [n for n in ORBIT_OUTPUTS if not math.isfinite(self._values[n])]
-            if bad:
-                errors.append(
-                    f"the parameters give a non-finite {', '.join(bad)} at t = {self._t!r} s "
-                    "(check a, mu, B0: they are too large for double precision)"
-                )
-        if errors:
-            self.refuse("fmi2ExitInitializationMode", errors)
-
-    def _do_step(self, current_time: float, step_size: float) -> bool:
-        if self._dirty:  # the master set inputs without reading the outputs: check them now
-            self._evaluate()
-        if self._input_error:
-            self.log(f"doStep at t = {current_time!r} s discarded: {self._input_error}", Fmi2Status.discard)
-            return False
-        why = date_error(self.jd0, self.field_model, current_time + step_size, "t")
-        if why:  # the outputs at t + h would need IGRF beyond its years
-            self.log(
-                f"doStep at t = {current_time!r} s, h = {step_size!r} s discarded: {why}", Fmi2Status.discard
-            )
-            return False
-        self._t = current_time + step_size
-        self._dirty = True
-        return True
-
-    def _no_value_reason(self) -> str:
-        if not self._valid:
-            return "; ".join(self._check_parameters())
-        return self._input_error
-
-    def _state(self) -> dict:
-        return {
-            "t": self._t,
-            "warned_norm": self._warned_norm,
-            "vars": {n: getattr(self, n) for n in _STATE_VARS},
-        }
-
-    def _state_errors(self, state: dict) -> list[str]:
-        errors = vars_errors(state["vars"], VARIABLES, _STATE_VARS)
-        if not finite_number(state["t"]):
-            errors.append(f"t = {state['t']!r} s is not a finite time")
-        if type(state["warned_norm"]) is not bool:
-            errors.append(f"warned_norm = {state['warned_norm']!r} is not a Boolean")
-        if not errors and state["mode"] >= Mode.STEP_COMPLETE:
-            values = {n: state["vars"][n] for n in _PARAMS}
-            errors += parameter_errors(values)
-            if not errors and (why := date_error(values["jd0"], values["field_model"], state["t"], "t")):
-                errors.append(why)
-        return errors
-
-    def _apply_state(self, state: dict) -> None:
-        values = state["vars"]
-        # A rollback restores the same parameters: keep the checked model and its orbit cache.
-        if any(getattr(self, n) != values[n] for n in _PARAMS):
-            self._params_changed = True
-        for n, value in values.items():
-            setattr(self, n, value)
-        self._t = float(state["t"])
-        self._warned_norm = state["warned_norm"]
-        self._dirty = True
+    VARIABLES = VARIABLES
+    NO_INPUT_OUTPUTS = ORBIT_OUTPUTS
+    SCALE_HINT = "check a, mu, B0"
+    _parameter_errors = staticmethod(parameter_errors)
 
     # --- physics calls ------------------------------------------------------------------
     def _check_parameters(self) -> list[str]:
@@ -299,60 +175,25 @@ class LorentzTorque(GuardedSlave):
         if self._valid:
             self._model = TorqueUnitModel(TorqueParameters(**{n: getattr(self, n) for n in _PARAMS}))
         self._params_changed = False
-        self._orbit_t = None
         return errors
 
     def _evaluate(self) -> None:
         """Fill self._values for the current time and inputs; on bad input keep the last
         valid values and record why in self._input_error."""
-        if self._params_changed:
-            self._check_parameters()
-        self._dirty = False
-        if not self._valid:
+        orbit = self._attitude_free("orbit")
+        if orbit is None:
             return
         t = self._t
-        if self._orbit_t != t:
-            try:
-                self._orbit = self._model.orbit(t)
-            except ValueError as exc:  # IGRF-14 outside its years (field_model 2): no value at t
-                self._values.update(dict.fromkeys(_OUTPUTS, math.nan))
-                self._reject(str(exc))
-                return
-            self._orbit_t = t
-        st, B_N = self._orbit
+        st, B_N = orbit
         self._values.update(zip(ORBIT_OUTPUTS, self._model.orbit_outputs(st, B_N), strict=True))
-        why = self._input_problem()
+        why = input_problem(self)
         if why:
             self._reject(why)
             return
-        q = (self.q1, self.q2, self.q3, self.q4)
-        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        if abs(qn - 1.0) > QUAT_NORM_TOL and not self._warned_norm:
-            self._warned_norm = True
-            self.log(
-                f"input quaternion norm {qn!r} is off 1 by more than {QUAT_NORM_TOL:g}; "
-                "it is normalized (logged once)",
-                Fmi2Status.warning,
-            )
-        q_unit = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
+        q_unit = self._unit_quaternion()
         values = self._model.attitude_outputs(q_unit, (self.wx, self.wy, self.wz), st, B_N)
         if not all(math.isfinite(x) for x in values):
             self._reject(f"non-finite torque at t = {t!r} s (check Q, d, h)")
             return
         self._input_error = ""
         self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))
-
-    def _input_problem(self) -> str:
-        """Why the current inputs cannot give a torque ("" if they can)."""
-        q = (self.q1, self.q2, self.q3, self.q4)
-        qn = math.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        if not (math.isfinite(qn) and qn > 0.0):
-            return f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
-        if not (math.isfinite(self.wx) and math.isfinite(self.wy) and math.isfinite(self.wz)):
-            return f"input body rates (wx, wy, wz) = {(self.wx, self.wy, self.wz)} rad/s must be finite"
-        return ""
-
-    def _reject(self, why: str) -> None:
-        if why != self._input_error:
-            self.log(why + "; outputs keep their last valid values", Fmi2Status.warning)
-        self._input_error = why
