@@ -1,0 +1,93 @@
+"""Derived outputs a user reads: the spin axis (the direction of the angular momentum H in
+the equatorial frame N) as right ascension and declination, its drift from the first row,
+and the spin rate. Computed here only; the CSV writer, the figure and the sweep use it.
+
+Host side only (numpy): the FMUs never import it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+# column suffix -> (unit, description), in the order with_derived appends them
+DERIVED: dict[str, tuple[str, str]] = {
+    "spin_ra": ("deg", "right ascension of H in N, in [0, 360)"),
+    "spin_dec": ("deg", "declination of H in N, in [-90, 90]"),
+    "spin_drift": ("deg", "angle of H from its direction at the first row"),
+    "spin_rate": ("rad/s", "|W|, the magnitude of the body rates"),
+}
+# the attitude columns they are computed from
+SOURCES = ("HX", "HY", "HZ", "wx", "wy", "wz")
+
+
+def derived_columns(attitude: str = "attitude") -> list[str]:
+    """[1] The names of the columns :func:`with_derived` appends, ``attitude.spin_ra`` etc."""
+    return [f"{attitude}.{name}" for name in DERIVED]
+
+
+def source_columns(attitude: str = "attitude") -> list[str]:
+    """[1] The result columns :func:`spin_axis` needs."""
+    return [f"{attitude}.{name}" for name in SOURCES]
+
+
+def _columns(result: np.ndarray, attitude: str) -> list[np.ndarray]:
+    names = result.dtype.names or ()
+    missing = [c for c in source_columns(attitude) if c not in names]
+    if missing:
+        raise KeyError(
+            f"the spin axis needs the columns {', '.join(source_columns(attitude))}; "
+            f"the result lacks {', '.join(missing)} (record them as outputs)"
+        )
+    return [np.asarray(result[c], dtype=np.float64) for c in source_columns(attitude)]
+
+
+def spin_axis(result: np.ndarray, attitude: str = "attitude") -> dict[str, np.ndarray]:
+    """[deg, deg, deg, rad/s] The spin axis of every row of ``result`` (a structured array
+    with the ``attitude`` instance's HX, HY, HZ, wx, wy, wz columns).
+
+    - ``spin_ra`` [deg]: right ascension of H in N, atan2(HY, HX), wrapped to [0, 360)
+      (near the poles it is ill-conditioned; the figure unwraps it for display);
+    - ``spin_dec`` [deg]: declination of H, atan2(HZ, hypot(HX, HY)), in [-90, 90];
+    - ``spin_drift`` [deg]: the angle between H and H at the first row,
+      atan2(|H0 x H|, H0 . H), which resolves angles down to round-off (the arccos of the
+      dot product loses everything below about 1e-6 deg);
+    - ``spin_rate`` [rad/s]: |W| = sqrt(wx² + wy² + wz²).
+
+    A row with H = 0 has NaN direction angles; an empty result gives empty arrays.
+    """
+    hx, hy, hz, wx, wy, wz = _columns(result, attitude)
+    H = np.column_stack([hx, hy, hz])
+    with np.errstate(invalid="ignore", divide="ignore"):
+        norm = np.linalg.norm(H, axis=1)
+        zero = norm == 0.0
+        ra = np.degrees(np.arctan2(hy, hx)) % 360.0
+        dec = np.degrees(np.arctan2(hz, np.hypot(hx, hy)))
+        if len(H):
+            h0 = H[0] / norm[0] if norm[0] > 0.0 else np.full(3, np.nan)
+            u = H / norm[:, None]
+            drift = np.degrees(np.arctan2(np.linalg.norm(np.cross(h0, u), axis=1), u @ h0))
+        else:
+            drift = np.zeros(0)
+    ra[zero] = dec[zero] = drift[zero] = np.nan
+    return {
+        "spin_ra": ra,
+        "spin_dec": dec,
+        "spin_drift": drift,
+        "spin_rate": np.sqrt(wx * wx + wy * wy + wz * wz),
+    }
+
+
+def with_derived(result: np.ndarray, attitude: str = "attitude") -> np.ndarray:
+    """[1] A copy of ``result`` with the :func:`spin_axis` columns appended as
+    ``attitude.spin_ra``, ``attitude.spin_dec``, ``attitude.spin_drift`` [deg] and
+    ``attitude.spin_rate`` [rad/s] (columns already present are recomputed in place)."""
+    values = spin_axis(result, attitude)
+    names = list(result.dtype.names or ())
+    new = [c for c in derived_columns(attitude) if c not in names]
+    dtype = np.dtype([(n, result.dtype[n]) for n in names] + [(c, np.float64) for c in new])
+    out = np.empty(result.shape, dtype=dtype)
+    for n in names:
+        out[n] = result[n]
+    for key, column in zip(DERIVED, derived_columns(attitude), strict=True):
+        out[column] = values[key]
+    return out

@@ -1,0 +1,109 @@
+"""The derived spin-axis outputs (lorentz_fmu.derived) against closed forms built forward
+(from spherical angles to vectors), independent of the atan2 inversions under test."""
+
+import math
+
+import numpy as np
+import pytest
+from lorentz_fmu.derived import derived_columns, spin_axis, with_derived
+
+ANGLE_TOL_DEG = 1e-9  # round-off of a few operations on angles of order 100 deg
+
+
+def _result(t, H, W) -> np.ndarray:
+    cols = ["time"] + [f"attitude.{v}" for v in ("HX", "HY", "HZ", "wx", "wy", "wz")] + ["torque.B"]
+    out = np.zeros(len(t), dtype=[(c, np.float64) for c in cols])
+    out["time"] = t
+    for i, v in enumerate(("HX", "HY", "HZ")):
+        out[f"attitude.{v}"] = H[:, i]
+    for i, v in enumerate(("wx", "wy", "wz")):
+        out[f"attitude.{v}"] = W[:, i]
+    out["torque.B"] = 3e-5
+    return out
+
+
+def _unit(ra_deg, dec_deg) -> np.ndarray:
+    ra, dec = np.broadcast_arrays(np.radians(ra_deg), np.radians(dec_deg))
+    return np.column_stack([np.cos(dec) * np.cos(ra), np.cos(dec) * np.sin(ra), np.sin(dec)])
+
+
+def test_torque_free_axisymmetric_spinner():
+    # Torque-free axisymmetric body: H fixed in N; the body rates cone around the symmetry
+    # axis at the body nutation rate lam, |W| constant.
+    t = np.linspace(0.0, 600.0, 601)
+    w_perp, wz, lam = 0.01, 0.5, 0.3
+    W = np.column_stack([w_perp * np.cos(lam * t), w_perp * np.sin(lam * t), np.full_like(t, wz)])
+    H = 12.5 * np.repeat(_unit(123.0, -31.0), len(t), axis=0)
+    d = spin_axis(_result(t, H, W))
+    assert np.max(np.abs(d["spin_ra"] - 123.0)) < ANGLE_TOL_DEG
+    assert np.max(np.abs(d["spin_dec"] + 31.0)) < ANGLE_TOL_DEG
+    assert np.max(np.abs(d["spin_drift"])) < ANGLE_TOL_DEG
+    assert np.max(np.abs(d["spin_rate"] - math.hypot(w_perp, wz))) < 1e-15  # rad/s
+
+
+def test_precessing_axis_at_a_known_rate():
+    # H precesses about Z on a cone of half-angle alpha at rate omega: RA = omega t,
+    # Dec = 90 - alpha, and the angle from H(0) is the chord's, 2 asin(sin(alpha) sin(omega t / 2)).
+    alpha, omega = math.radians(40.0), 2 * math.pi / 5400.0  # one turn per 90 min
+    t = np.linspace(0.0, 5000.0, 1001)
+    ra_true = np.degrees(omega * t)
+    H = 3.0 * _unit(ra_true, 90.0 - math.degrees(alpha))
+    d = spin_axis(_result(t, H, np.zeros_like(H)))
+    assert np.max(np.abs(d["spin_ra"] - ra_true % 360.0)) < ANGLE_TOL_DEG
+    assert np.all((d["spin_ra"] >= 0.0) & (d["spin_ra"] < 360.0))
+    assert np.max(np.abs(d["spin_dec"] - 50.0)) < ANGLE_TOL_DEG
+    drift_true = np.degrees(2 * np.arcsin(np.sin(alpha) * np.sin(omega * t / 2)))
+    assert np.max(np.abs(d["spin_drift"] - drift_true)) < ANGLE_TOL_DEG
+    assert np.all(d["spin_rate"] == 0.0)
+
+
+def test_wrap_of_right_ascension_across_zero():
+    ra_true = np.array([358.0, 359.5, 0.5, 2.0])
+    H = _unit(ra_true, 10.0)
+    d = spin_axis(_result(np.arange(4.0), H, np.zeros_like(H)))
+    assert np.max(np.abs(d["spin_ra"] - ra_true)) < ANGLE_TOL_DEG
+
+
+@pytest.mark.parametrize("angle_rad", [1e-12, 1e-9, 1e-6])
+def test_drift_resolves_tiny_angles(angle_rad):
+    # arccos(H0 . H) cannot see below ~1e-8 rad; the drift must, to a relative 1e-6.
+    H = np.array([[0.0, 0.0, 10.0], [10.0 * math.sin(angle_rad), 0.0, 10.0 * math.cos(angle_rad)]])
+    d = spin_axis(_result(np.arange(2.0), H, np.zeros_like(H)))
+    assert d["spin_drift"][0] == 0.0
+    assert abs(math.radians(d["spin_drift"][1]) - angle_rad) < 1e-6 * angle_rad
+
+
+def test_zero_momentum_is_nan_not_an_error():
+    H = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
+    d = spin_axis(_result(np.arange(2.0), H, np.zeros_like(H)))
+    assert np.isnan(d["spin_ra"][0]) and np.isnan(d["spin_dec"][0]) and np.isnan(d["spin_drift"]).all()
+
+
+def test_with_derived_appends_the_columns_and_keeps_the_rest():
+    t = np.linspace(0.0, 10.0, 11)
+    H = _unit(10.0 * t, 5.0)
+    W = np.column_stack([t, 2 * t, 2 * t])
+    res = _result(t, H, W)
+    out = with_derived(res)
+    assert list(out.dtype.names) == list(res.dtype.names) + derived_columns()
+    for name in res.dtype.names:
+        assert np.array_equal(out[name], res[name])
+    assert np.allclose(out["attitude.spin_rate"], 3 * t, rtol=1e-15, atol=0.0)  # |(1, 2, 2)| t
+    again = with_derived(out)  # idempotent: no duplicate columns
+    assert again.dtype.names == out.dtype.names
+    assert np.array_equal(again["attitude.spin_ra"], out["attitude.spin_ra"])
+
+
+def test_missing_columns_named():
+    res = np.zeros(3, dtype=[("time", float), ("attitude.HX", float)])
+    with pytest.raises(KeyError, match=r"attitude\.HY.*attitude\.wz"):
+        spin_axis(res)
+
+
+def test_other_instance_name():
+    t = np.arange(3.0)
+    H = _unit(np.array([1.0, 2.0, 3.0]), 0.0)
+    res = _result(t, H, np.zeros_like(H))
+    res.dtype.names = [n.replace("attitude.", "sc.") for n in res.dtype.names]
+    out = with_derived(res, attitude="sc")
+    assert np.max(np.abs(out["sc.spin_ra"] - [1.0, 2.0, 3.0])) < ANGLE_TOL_DEG
