@@ -34,8 +34,10 @@ from .cosim import (
     InterruptedRunError,
     SignalLatch,
     coupling,
+    steps_per_output,
 )
 from .cosim import simulate as _simulate
+from .derived import finish, is_derived, recorded_outputs
 from .fmi import MODEL_IDENTIFIERS as PYTHON_MODELS
 from .scenario import NATIVE_SUBDIR, Scenario, ScenarioError, apply_overrides, validate
 
@@ -52,6 +54,7 @@ __all__ = [
     "SignalLatch",
     "coupling",
     "open_scenario",
+    "output_every",
     "prepare_scenario",
     "run_scenario",
     "simulate",
@@ -81,6 +84,32 @@ def split_start_values(
     return nested
 
 
+def output_every(output_interval: float | str | None, step_size: float) -> int:
+    """[1] Communication steps per result row for ``output_interval``: None (every step), a
+    number of seconds (fmpy's meaning; a whole multiple of ``step_size`` [s]), or text:
+    "60 s", "10 min", "1 h", "1 d", "100 steps". ValueError naming it otherwise."""
+    from .quantities import parse_interval
+
+    if output_interval is None:
+        return 1
+    amount, kind = parse_interval("output_interval", output_interval)
+    return int(amount) if kind == "steps" else steps_per_output(amount, step_size)
+
+
+def _with_derived(
+    run: Callable[[Sequence[str] | None], np.ndarray], output: Sequence[str] | None
+) -> np.ndarray:
+    """``run(recorded)`` for ``output`` whose derived columns (attitude.spin_ra, ...) are
+    computed from the recorded H and W; a failed run's rows get them too."""
+    if output is None or not any(is_derived(o) for o in output):
+        return run(output)
+    try:
+        return finish(run(recorded_outputs(list(output))), list(output))
+    except CoSimulationError as exc:
+        exc.result = finish(exc.result, list(output))
+        raise
+
+
 def simulate(
     units: Mapping[str, str | Path],
     connections: Sequence[Connection] | None = None,
@@ -95,34 +124,45 @@ def simulate(
     interrupt: SignalLatch | None = None,
     progress: Progress | None = None,
     engine: str = "python",
+    output_interval: float | str | None = None,
 ) -> np.ndarray:
     """The result array of a fixed-step run from ``start_time`` to ``stop_time`` [s].
 
     ``units``: instance name -> FMU file, in Gauss-Seidel order. ``connections``: default
     :func:`coupling()`, the LorentzTorque-RigidBodyAttitude pair as instances "torque" and
     "attitude" with the torque in the equatorial frame. ``start_values``: parameters as
-    ``{"torque.Q": 1.0}``. ``output``: the "instance.variable" columns (default: every
-    connected output). ``algorithm``: one of ``ALGORITHMS``; ``scheme``: one of ``SCHEMES``
-    or "auto". ``interrupt``: a :class:`SignalLatch` that ends the run at a step boundary
-    (:class:`InterruptedRunError`); ``progress(k, n)`` is called after step k of n.
+    ``{"torque.Q": 1.0}``, a Real also as text with a unit, ``{"torque.inc": "25 deg"}``
+    (docs/usage.md). ``output``: the "instance.variable" columns (default: every connected
+    output), derived ones included (``attitude.spin_drift``, :mod:`lorentz_fmu.derived`).
+    ``output_interval``: a row every that many seconds (a whole multiple of the step) or
+    as text ("10 min", "100 steps"; :func:`output_every`); default every step. The start
+    row and the stop row are always recorded. ``algorithm``: one of ``ALGORITHMS``;
+    ``scheme``: one of ``SCHEMES`` or "auto". ``interrupt``: a :class:`SignalLatch` that
+    ends the run at a step boundary (:class:`InterruptedRunError`); ``progress(k, n)`` is
+    called after step k of n.
     ``engine``: "python" (default), "native" (the C loop, bit-identical; native FMUs only)
     or "auto" (native where every unit is a native FMU and a C compiler built the engine).
 
     A failing FMU raises :class:`CoSimulationError` (its ``result`` holds the rows so far).
     """
-    return _simulate(
-        units,
-        coupling() if connections is None else connections,
-        stop=stop_time,
-        step=step_size,
-        parameters=split_start_values(start_values, list(units)),
-        outputs=output,
-        start=start_time,
-        algorithm=algorithm,
-        scheme=scheme,
-        progress=progress,
-        interrupt=interrupt,
-        engine=engine,
+    every = output_every(output_interval, step_size)
+    return _with_derived(
+        lambda recorded: _simulate(
+            units,
+            coupling() if connections is None else connections,
+            stop=stop_time,
+            step=step_size,
+            parameters=split_start_values(start_values, list(units)),
+            outputs=recorded,
+            start=start_time,
+            algorithm=algorithm,
+            scheme=scheme,
+            progress=progress,
+            interrupt=interrupt,
+            engine=engine,
+            output_every=every,
+        ),
+        output,
     )
 
 
@@ -177,8 +217,13 @@ def simulate_scenario(
     progress: Progress | None = None,
     engine: str = "python",
 ) -> np.ndarray:
-    """The result array of a scenario as it stands (see :func:`simulate`)."""
-    return _simulate(progress=progress, interrupt=interrupt, engine=engine, **sc.run_kwargs())
+    """The result array of a scenario as it stands (see :func:`simulate`): its outputs, the
+    derived ones computed from the recorded H and W."""
+    kwargs = sc.run_kwargs()
+    return _with_derived(
+        lambda recorded: _simulate(progress=progress, interrupt=interrupt, engine=engine, **kwargs),
+        sc.outputs or None,
+    )
 
 
 def run_scenario(
@@ -191,13 +236,16 @@ def run_scenario(
     native: bool = False,
     build_dir: str | Path = "build",
     engine: str = "python",
+    output_interval: float | str | None = None,
 ) -> np.ndarray:
     """The result array of a TOML scenario or an .ssp package, as ``lorentz-fmu simulate``
-    computes it (without writing files): ``stop_time``, ``step_size`` [s] and
-    ``start_values`` (``{"torque.Q": 1.0}``) override the file; ``output`` adds recorded
-    columns (``instance.variable``) to the file's; ``native`` runs the native
-    builds of the project's FMUs; ``engine`` as in :func:`simulate`. A bad file or
-    override raises :class:`ScenarioError` naming it."""
+    computes it (without writing files): ``stop_time``, ``step_size`` [s],
+    ``start_values`` (``{"torque.Q": 1.0}``, ``{"torque.inc": "25 deg"}``) and
+    ``output_interval`` (as in :func:`simulate`) override the file; ``output`` replaces
+    the file's columns (``instance.variable``, derived ones included), as
+    ``simulate --output`` does; ``native`` runs the native builds of the project's FMUs;
+    ``engine`` as in :func:`simulate`. A bad file or override raises
+    :class:`ScenarioError` naming it."""
     sc = open_scenario(path, build_dir=build_dir)
     try:
         apply_overrides(sc, stop_time, step_size)
@@ -207,9 +255,12 @@ def run_scenario(
             raise ScenarioError(str(exc)) from None
         for name, table in values.items():
             sc.parameters.setdefault(name, {}).update(table)
-        if not sc.outputs:
+        if output is not None:
+            sc.outputs = list(output)
+        elif not sc.outputs:
             sc.outputs = list(dict.fromkeys(c.source for c in sc.connections))
-        sc.outputs += [c for c in output or () if c not in sc.outputs]
+        if output_interval is not None:
+            apply_overrides(sc, output_interval=str(output_interval))
         prepare_scenario(sc, build_dir=build_dir, native=native)
         validate(sc)
         return simulate_scenario(sc, engine=engine)

@@ -149,9 +149,10 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     from . import scenario as scn
     from .api import prepare_scenario, simulate_scenario
     from .cosim import CoSimulationError, InterruptedRunError, SignalLatch
+    from .derived import finish
     from .plot import plot_columns, plot_coupled
 
-    scn.apply_overrides(sc, args.stop, args.step, args.set)
+    scn.apply_overrides(sc, args.stop, args.step, args.set, args.output_interval)
     if args.scheme:
         sc.scheme = args.scheme
     # The units this project builds come from its present sources: missing or stale, rebuild.
@@ -160,14 +161,21 @@ def _simulate(args: argparse.Namespace, sc) -> int:
         print(f"built the {what} from the installed sources", file=sys.stderr)
     _STOPS.check()
     kinds = {n: Path(p).stem for n, p in sc.units.items()}
-    torque = next((n for n, k in kinds.items() if k == "LorentzTorque"), None)
-    attitude = next((n for n, k in kinds.items() if k == "RigidBodyAttitude"), None)
-    if not sc.outputs:
+    # ChargedSpacecraft is both: the torque and the attitude outputs of one instance
+    torque = next((n for n, k in kinds.items() if k in ("LorentzTorque", "ChargedSpacecraft")), None)
+    attitude = next((n for n, k in kinds.items() if k in ("RigidBodyAttitude", "ChargedSpacecraft")), None)
+    # The CSV's columns: --output's exactly; else the file's outputs (default: every connected
+    # output) with the derived spin-axis columns of every instance whose H and W are recorded.
+    columns = list(args.output) if args.output else None
+    if args.output:
+        sc.outputs, sc.keys["outputs"] = list(args.output), "--output"
+    elif not sc.outputs:
         sc.outputs = list(dict.fromkeys(c.source for c in sc.connections))
     if args.plot:
         if torque is None or attitude is None:
             raise scn.ScenarioError(
-                "--plot draws a LorentzTorque-RigidBodyAttitude pair; this scenario has none"
+                "--plot draws a LorentzTorque-RigidBodyAttitude pair or a ChargedSpacecraft; "
+                "this scenario has none"
             )
         sc.outputs += [c for c in plot_columns(torque, attitude) if c not in sc.outputs]
     scn.validate(sc)
@@ -192,7 +200,7 @@ def _simulate(args: argparse.Namespace, sc) -> int:
             result = simulate_scenario(sc, progress=progress, interrupt=latch, engine=engine)
         except CoSimulationError as exc:
             progress.close()
-            write_csv(str(out), exc.result)
+            write_csv(str(out), finish(exc.result, columns))
             n = len(exc.result)
             if isinstance(exc, InterruptedRunError):
                 print(f"lorentz-fmu simulate: {exc}; the {n} rows recorded are in {out}", file=sys.stderr)
@@ -204,22 +212,32 @@ def _simulate(args: argparse.Namespace, sc) -> int:
             return 1
         progress.close()
         elapsed = time.perf_counter() - started
-        write_csv(str(out), result)
-        n = len(result) - 1
+        write_csv(str(out), finish(result, columns))
+        n = _steps(sc, result)
+        every = sc.output_every()
+        rows = f", a row every {every} steps ({len(result)} rows)" if every > 1 else ""
         print(
             f"{n} steps of {sc.step:g} s to t = {result['time'][-1]:g} s in {elapsed:.1f} s "
-            f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}, scheme {sc.scheme}; wrote {out}"
+            f"({n / elapsed:.0f} steps/s), {sc.frame} frame, {sc.algorithm}, scheme {sc.scheme}{rows}; "
+            f"wrote {out}"
         )
         if args.plot:
             q = sc.parameters.get(torque, {}).get("Q", "default")
             title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s, {sc.frame}-frame torque"
-            plot_coupled(result, args.plot, torque, attitude, title=title)
+            plot_coupled(finish(result), args.plot, torque, attitude, title=title)
             print(f"wrote {args.plot}")
     _STOPS.after = f"after the run; all {len(result)} rows are in {out}"
     if latch.signum:  # arrived after the last step: everything is written
         raise _Stopped(latch.signum)
     _STOPS.check()
     return 0
+
+
+def _steps(sc, result) -> int:
+    """[1] The communication steps of a complete run (its rows may be fewer)."""
+    from .cosim import result_rows
+
+    return int(result_rows(sc.start, float(result["time"][-1]), sc.step)) - 1
 
 
 def host_environment() -> dict[str, str]:
@@ -283,6 +301,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         default=[],
         metavar="UNIT.NAME=VALUE",
         help="set a parameter, e.g. --set torque.Q=1.0 (repeatable)",
+    )
+    p_sim.add_argument(
+        "--output",
+        action="append",
+        default=[],
+        metavar="UNIT.VAR",
+        help="a column of the CSV (repeatable; replaces the file's outputs), an FMU output such as "
+        "attitude.wz or a derived one: attitude.spin_ra, spin_dec, spin_drift [deg], spin_rate [rad/s]",
+    )
+    p_sim.add_argument(
+        "--output-interval",
+        metavar="INTERVAL",
+        help="a CSV row every INTERVAL: seconds (60, '60 s', '10 min', '1 h', '1 d'; a whole multiple "
+        "of the step) or steps ('100 steps'); default every step. The first and last rows are always written",
     )
     p_sim.add_argument("--out", help="CSV file to write (default: <scenario>.csv)")
     p_sim.add_argument("--plot", metavar="PNG", help="also write a figure of the run")

@@ -91,3 +91,44 @@ def with_derived(result: np.ndarray, attitude: str = "attitude") -> np.ndarray:
     for key, column in zip(DERIVED, derived_columns(attitude), strict=True):
         out[column] = values[key]
     return out
+
+
+def is_derived(ref: str) -> bool:
+    """[1] Whether ``ref`` ("attitude.spin_ra") names a derived column, not an FMU variable."""
+    return ref.partition(".")[2] in DERIVED
+
+
+def recorded_outputs(outputs: list[str]) -> list[str]:
+    """[1] The FMU outputs to record for ``outputs``: each derived column replaced by the
+    columns it is computed from (order kept, each once)."""
+    recorded: dict[str, None] = {}
+    for ref in outputs:
+        instance = ref.partition(".")[0]
+        for column in source_columns(instance) if is_derived(ref) else [ref]:
+            recorded.setdefault(column)
+    return list(recorded)
+
+
+def derivable(result: np.ndarray) -> list[str]:
+    """[1] The instances whose spin-axis source columns are all in ``result``."""
+    names = set(result.dtype.names or ())
+    instances = dict.fromkeys(n.partition(".")[0] for n in names if "." in n)
+    return [i for i in instances if all(c in names for c in source_columns(i))]
+
+
+def finish(result: np.ndarray, outputs: list[str] | None = None) -> np.ndarray:
+    """[1] ``result`` with the derived columns of every :func:`derivable` instance appended;
+    with ``outputs``, only ``time`` and those columns, in that order (a recorded source
+    column not asked for is dropped)."""
+    for instance in derivable(result):
+        result = with_derived(result, instance)
+    if outputs is None:
+        return result
+    missing = [o for o in outputs if o not in (result.dtype.names or ())]
+    if missing:
+        raise KeyError(f"the result has no column {', '.join(missing)}")
+    columns = ["time", *outputs]
+    out = np.empty(result.shape, dtype=[(c, result.dtype[c]) for c in columns])
+    for c in columns:
+        out[c] = result[c]
+    return out

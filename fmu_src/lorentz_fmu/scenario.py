@@ -15,9 +15,11 @@ from pathlib import Path
 
 from fmpy import read_model_description
 
-from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, check_result_size, coupling
+from .cosim import ALGORITHMS, FRAMES, SCHEMES, Connection, check_result_size, coupling, steps_per_output
+from .derived import DERIVED, is_derived, recorded_outputs, source_columns
 from .fmi import MODEL_IDENTIFIERS as PYTHON_MODELS
 from .physics.epoch import jd_from_iso
+from .quantities import display_units, parse_interval, split_quantity, to_declared
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -38,11 +40,16 @@ class ScenarioError(ValueError):
 # Every key a scenario file may hold, by table: anything else is a typo (``stpo = 3.0`` would
 # otherwise be ignored and the default stop run).
 TOP_KEYS = ("simulation", "units", "connections")
-SIMULATION_KEYS = ("start", "stop", "step", "frame", "algorithm", "scheme", "outputs")
+SIMULATION_KEYS = ("start", "stop", "step", "frame", "algorithm", "scheme", "outputs", "output_interval")
 UNIT_KEYS = ("fmu", "parameters")
 CONNECTION_KEYS = ("from", "to")
 # Where start, stop and step came from, for the messages: keys of a TOML scenario
-TOML_KEYS = {"start": "simulation.start", "stop": "simulation.stop", "step": "simulation.step"}
+TOML_KEYS = {
+    "start": "simulation.start",
+    "stop": "simulation.stop",
+    "step": "simulation.step",
+    "output_interval": "simulation.output_interval",
+}
 
 
 @dataclass
@@ -58,24 +65,43 @@ class Scenario:
     frame: str = "equatorial"
     algorithm: str = "gauss-seidel"
     scheme: str = "auto"
-    outputs: list[str] = field(default_factory=list)
+    outputs: list[str] = field(default_factory=list)  # FMU outputs and derived columns
+    # (amount, "s") or (count, "steps"); None: a row every step
+    output_interval: tuple[float, str] | None = None
     source: Path | None = None
     keys: dict[str, str] = field(default_factory=lambda: dict(TOML_KEYS))  # start/stop/step -> origin
     resources: object = field(default=None, repr=False, compare=False)  # keeps the units' folder alive
 
     def run_kwargs(self) -> dict:
-        """Keyword arguments for :func:`lorentz_fmu.cosim.simulate`."""
+        """Keyword arguments for :func:`lorentz_fmu.cosim.simulate` (the derived outputs
+        replaced by the columns they are computed from)."""
         return {
             "units": self.units,
             "connections": self.connections,
             "stop": self.stop,
             "step": self.step,
             "parameters": self.parameters,
-            "outputs": self.outputs,
+            "outputs": recorded_outputs(self.outputs) if self.outputs else self.outputs,
             "start": self.start,
             "algorithm": self.algorithm,
             "scheme": self.scheme,
+            "output_every": self.output_every(),
         }
+
+    def output_every(self) -> int:
+        """[1] Communication steps per recorded row (ScenarioError naming the key when the
+        interval is not a whole multiple of the step)."""
+        if self.output_interval is None:
+            return 1
+        amount, kind = self.output_interval
+        if kind == "steps":
+            return int(amount)
+        try:
+            return steps_per_output(amount, self.step)
+        except ValueError as exc:
+            where = f"{self.source}: " if self.source else ""
+            key = {**TOML_KEYS, **self.keys}["output_interval"]
+            raise ScenarioError(f"{where}{key}: {exc}") from None
 
 
 def _number(where: str, value) -> float:
@@ -208,6 +234,11 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
         raise ScenarioError(
             f'{path}: simulation.outputs = {outputs!r} must be a list of "unit.variable" strings'
         )
+    interval = sim.get("output_interval")
+    try:
+        output_interval = None if interval is None else parse_interval("simulation.output_interval", interval)
+    except ValueError as exc:
+        raise ScenarioError(f"{path}: {exc}") from None
     return Scenario(
         units=units,
         parameters=parameters,
@@ -219,13 +250,15 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
         algorithm=_string(f"{path}: simulation.algorithm", sim.get("algorithm", "gauss-seidel")),
         scheme=_string(f"{path}: simulation.scheme", sim.get("scheme", "auto")),
         outputs=list(outputs),
+        output_interval=output_interval,
         source=path,
     )
 
 
-def parse_set(text: str) -> tuple[str, str, float | int]:
+def parse_set(text: str) -> tuple[str, str, float | int | str]:
     """'unit.name=value' -> (unit, name, number); a date parameter (jd0) also takes an ISO 8601
-    date, e.g. torque.jd0=2026-12-13T00:00:00Z, as its Julian date [d]."""
+    date, e.g. torque.jd0=2026-12-13T00:00:00Z, as its Julian date [d]; a number with a unit
+    ("torque.inc=25 deg") is kept as text, converted by :func:`validate`."""
     target, sep, value = text.partition("=")
     unit, dot, name = target.strip().partition(".")
     if not sep or not dot or not unit or not name:
@@ -235,14 +268,26 @@ def parse_set(text: str) -> tuple[str, str, float | int]:
     except ValueError:
         if name in DATE_PARAMETERS:  # not a number: it must be a date
             return unit, name, _date(f"--set {text!r}: {name}", value.strip())
-        raise ScenarioError(f"--set {text!r}: {value!r} is not a number") from None
+        if split_quantity(value) is not None:
+            return unit, name, value.strip()
+        raise ScenarioError(f"--set {text!r}: {value!r} is not a number (or a number with a unit)") from None
     return unit, name, number
 
 
 def apply_overrides(
-    sc: Scenario, stop: float | None = None, step: float | None = None, sets: list[str] | None = None
+    sc: Scenario,
+    stop: float | None = None,
+    step: float | None = None,
+    sets: list[str] | None = None,
+    output_interval: str | None = None,
 ) -> Scenario:
-    """The command line's --stop, --step and --set, on top of the file."""
+    """The command line's --stop, --step, --set and --output-interval, on top of the file."""
+    if output_interval is not None:
+        try:
+            sc.output_interval = parse_interval("--output-interval", output_interval)
+        except ValueError as exc:
+            raise ScenarioError(str(exc)) from None
+        sc.keys["output_interval"] = "--output-interval"
     if stop is not None:
         sc.stop, sc.keys["stop"] = stop, "--stop"
     if step is not None:
@@ -252,6 +297,7 @@ def apply_overrides(
         if unit not in sc.units:
             raise ScenarioError(f"--set {text!r}: unknown unit {unit!r} (units: {', '.join(sc.units)})")
         sc.parameters[unit][name] = value
+        sc.keys[f"{unit}.{name}"] = f"--set {text!r}"
     return sc
 
 
@@ -272,8 +318,9 @@ def validate(sc: Scenario) -> None:
             f"{where}{keys['step']}: step = {sc.step!r} s is below the resolution of the time "
             f"near start = {sc.start!r} s"
         )
+    every = sc.output_every()
     try:
-        check_result_size(sc.start, sc.stop, sc.step, len(sc.outputs))
+        check_result_size(sc.start, sc.stop, sc.step, len(recorded_outputs(sc.outputs)), every)
     except ValueError as exc:
         raise ScenarioError(f"{where}{keys['stop']} and {keys['step']}: {exc}") from None
     for ref in sc.outputs:
@@ -285,11 +332,10 @@ def validate(sc: Scenario) -> None:
         raise ScenarioError(
             f"{where}simulation.algorithm = {sc.algorithm!r} must be one of {list(ALGORITHMS)}"
         )
-    variables = {}
     for name, fmu in sc.units.items():
         if not Path(fmu).is_file():
             raise ScenarioError(f"{where}unit {name!r}: no FMU at {fmu} (run `lorentz-fmu build`)")
-        variables[name] = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+    variables, displays = _descriptions(sc.units)
 
     def lookup(ref: str, what: str):
         unit, dot, var = ref.partition(".")
@@ -298,12 +344,23 @@ def validate(sc: Scenario) -> None:
                 f"{where}{what} {ref!r}: unknown unit {unit!r} (units: {', '.join(variables)})"
             )
         if var not in variables[unit]:
-            raise ScenarioError(f"{where}{what} {ref!r}: unit {unit!r} has no variable {var!r}")
+            hint = _suggest(var, variables[unit], what)
+            raise ScenarioError(f"{where}{what} {ref!r}: unit {unit!r} has no variable {var!r}{hint}")
         return variables[unit][var]
+
+    def origin(unit: str, name: str) -> str:
+        return sc.keys.get(f"{unit}.{name}", f"{where}units.{unit}.parameters.{name}")
 
     for unit, values in sc.parameters.items():
         for name, value in values.items():
             v = lookup(f"{unit}.{name}", "parameter")
+            if isinstance(value, str) and v.type == "Real":
+                try:
+                    value = values[name] = to_declared(
+                        origin(unit, name), value, v.unit or "", displays[unit].get(v.unit or "", {})
+                    )
+                except ValueError as exc:
+                    raise ScenarioError(str(exc)) from None
             if v.causality != "parameter":
                 raise ScenarioError(f"{where}{unit}.{name} is an {v.causality}, not a parameter")
             if v.type == "Integer" and (isinstance(value, bool) or not isinstance(value, int)):
@@ -315,6 +372,38 @@ def validate(sc: Scenario) -> None:
     for c in sc.connections:
         lookup(c.source, "connection source")
         lookup(c.target, "connection target")
+    if sc.keys.get("outputs"):  # the command line's, not the file's
+        where = ""
+    what = sc.keys.get("outputs", "output")
     for ref in sc.outputs:
-        if lookup(ref, "output").type != "Real":
-            raise ScenarioError(f"{where}output {ref!r} must be a Real variable")
+        if is_derived(ref):  # computed on the host from the instance's H and W
+            for column in source_columns(ref.partition(".")[0]):
+                lookup(column, f"{what} {ref!r} needs")
+        elif lookup(ref, what).type != "Real":
+            raise ScenarioError(f"{where}{what} {ref!r} must be a Real variable")
+
+
+def _descriptions(units) -> tuple[dict, dict]:
+    """Per instance: its variables by name, and unit -> {display unit: (factor, offset)}."""
+    variables, displays = {}, {}
+    for name, fmu in units.items():
+        md = read_model_description(str(fmu))
+        variables[name] = {v.name: v for v in md.modelVariables}
+        displays[name] = display_units(md)
+    return variables, displays
+
+
+def _suggest(var: str, variables: dict, what: str) -> str:
+    """A few valid names for a misspelt one: the close ones, else the unit's first outputs."""
+    import difflib
+
+    if what in ("output", "--output"):
+        names = [n for n, v in variables.items() if v.causality == "output"] + [n for n in DERIVED]
+    elif what == "parameter":
+        names = [n for n, v in variables.items() if v.causality == "parameter"]
+    else:
+        names = list(variables)
+    close = difflib.get_close_matches(var, names, n=4, cutoff=0.5)
+    shown = close or names[:8]
+    more = "" if close or len(names) <= 8 else ", ..."
+    return f" ({'did you mean' if close else 'valid names'}: {', '.join(shown)}{more})"

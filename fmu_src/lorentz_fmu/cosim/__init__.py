@@ -16,7 +16,7 @@ from .dispatch import simulate
 from .engines.native import ENGINES
 from .errors import CoSimulationError, InterruptedRunError, SignalLatch
 from .instance import STATUS, FmuInstance, LogRecord, RealBuffer
-from .master import ALGORITHMS, MAX_RESULT_BYTES, Master, check_result_size, result_rows
+from .master import ALGORITHMS, MAX_RESULT_BYTES, Master, check_result_size, result_rows, steps_per_output
 from .schemes import SCHEMES
 
 __all__ = [
@@ -39,4 +39,5 @@ __all__ = [
     "coupling",
     "result_rows",
     "simulate",
+    "steps_per_output",
 ]

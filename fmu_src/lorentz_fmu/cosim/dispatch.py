@@ -29,6 +29,7 @@ def simulate(
     scheme: str = "auto",
     interrupt: SignalLatch | None = None,
     engine: str = "python",
+    output_every: int = 1,
 ) -> np.ndarray:
     """The result array of :func:`lorentz_fmu.cosim.master.simulate` (see there), stepped by
     ``engine``: "python", "native" (every unit a native FMU; the C loop, bit-identical) or
@@ -47,4 +48,5 @@ def simulate(
         scheme=scheme,
         interrupt=interrupt,
         master_class=NativeMaster if native else None,
+        output_every=output_every,
     )

@@ -31,6 +31,7 @@ from fmpy.fmi2 import (
 from fmpy.model_description import ScalarVariable
 
 from ..extraction import unzip_dir_for
+from ..quantities import display_units, to_declared
 
 STATUS = ("OK", "Warning", "Discard", "Error", "Fatal", "Pending")
 OK, WARNING, DISCARD, ERROR, FATAL = range(5)
@@ -132,10 +133,15 @@ class FmuInstance:
         return self.variable(name).valueReference
 
     def set(self, values: dict[str, float | int | bool]) -> None:
-        """Set variables by name, grouped by type into one FMI call each."""
+        """Set variables by name, grouped by type into one FMI call each; a Real given as
+        text with a unit ("25 deg") is converted to its declared unit (ValueError naming it)."""
         groups: dict[str, tuple[list[int], list]] = {}
         for name, value in values.items():
             var = self.variable(name)
+            if isinstance(value, str) and var.type == "Real":
+                unit = var.unit or ""
+                units = display_units(self.model_description).get(unit, {})
+                value = to_declared(f"{self.instance_name}.{name}", value, unit, units)
             vrs, vals = groups.setdefault(var.type, ([], []))
             vrs.append(var.valueReference)
             vals.append(value)

@@ -17,8 +17,8 @@ step and (predictor-corrector) predict/correct, record; close.
 - Coupling scheme (``scheme``): see :mod:`lorentz_fmu.cosim.schemes`; "auto" takes the
   predictor-corrector wherever the instances allow it.
 - Results: a structured numpy array, ``time`` first (a row at the start time, then one per
-  step), then ``instance.variable`` columns, which ``fmpy.util.write_csv`` and
-  ``fmpy.util.plot_result`` accept.
+  step, or per ``output_every`` steps and the last), then ``instance.variable`` columns,
+  which ``fmpy.util.write_csv`` and ``fmpy.util.plot_result`` accept.
 - Failure: an instance's Discard, Error or Fatal from any call (instantiation,
   initialization, get, set, doStep, state save and restore) stops the run with
   :class:`CoSimulationError`, naming the instance (and its FMU), the time and the
@@ -113,17 +113,30 @@ def _size(n_bytes: float) -> str:
     return f"{n_bytes:.0f} B"
 
 
-def result_rows(start: float, stop: float, step: float) -> float:
-    """[1] The rows a run records: its initial row and one per communication step (inf if
-    the count overflows)."""
+def result_rows(start: float, stop: float, step: float, every: int = 1) -> float:
+    """[1] The rows a run records: its initial row and one per ``every`` communication steps,
+    the last step always included (inf if the count overflows)."""
     n = (stop - start) / step
-    return max(1, math.ceil(n - 1e-9)) + 1 if math.isfinite(n) else math.inf
+    if not math.isfinite(n):
+        return math.inf
+    return -(-max(1, math.ceil(n - 1e-9)) // every) + 1
 
 
-def check_result_size(start: float, stop: float, step: float, n_outputs: int) -> int:
-    """[1] The rows a run records; ValueError with the row count and the memory when they
-    would take more than ``MAX_RESULT_BYTES``."""
-    rows = result_rows(start, stop, step)
+def steps_per_output(interval: float, step: float) -> int:
+    """[1] The communication steps per recorded row for an output interval [s]; ValueError
+    unless ``interval`` is a positive whole multiple of ``step`` [s] (to 1e-9 of a step)."""
+    k = interval / step if math.isfinite(interval) and interval > 0.0 else math.nan
+    if not (math.isfinite(k) and k >= 1.0 - 1e-9 and abs(k - round(k)) <= 1e-9 * k):
+        raise ValueError(
+            f"output interval = {interval!r} s must be a positive whole multiple of the step = {step!r} s"
+        )
+    return round(k)
+
+
+def check_result_size(start: float, stop: float, step: float, n_outputs: int, every: int = 1) -> int:
+    """[1] The rows a run records (one per ``every`` steps); ValueError with the row count and
+    the memory when they would take more than ``MAX_RESULT_BYTES``."""
+    rows = result_rows(start, stop, step, every)
     n_bytes = rows * (n_outputs + 1) * 8.0
     if n_bytes > MAX_RESULT_BYTES:
         count = f"{rows} rows" if math.isfinite(rows) else "more rows than a float can count"
@@ -131,7 +144,7 @@ def check_result_size(start: float, stop: float, step: float, n_outputs: int) ->
             f"stop = {stop!r} s with step = {step!r} s from start = {start!r} s is {count} of "
             f"{n_outputs + 1} columns, {_size(n_bytes)} of memory, more than the "
             f"{_size(MAX_RESULT_BYTES)} a run may record: "
-            "take a larger step, an earlier stop or fewer outputs"
+            "take a larger step or output interval, an earlier stop or fewer outputs"
         )
     return int(rows)
 
@@ -155,6 +168,7 @@ class Master:
         scheme: str = "auto",
         progress: Callable[[int, int], None] | None = None,
         interrupt: SignalLatch | None = None,
+        output_every: int = 1,
     ):
         if algorithm not in ALGORITHMS:
             raise ValueError(f"algorithm = {algorithm!r} is not one of {ALGORITHMS}")
@@ -179,14 +193,18 @@ class Master:
         for ref in self.outputs:
             if self.outputs.count(ref) > 1:
                 raise ValueError(f"output {ref} is listed twice")
-        self.n_steps = check_result_size(start, stop, step, len(self.outputs)) - 1
+        if isinstance(output_every, bool) or not isinstance(output_every, int) or output_every < 1:
+            raise ValueError(f"output_every = {output_every!r} must be a whole number of steps, at least 1")
+        self.output_every = output_every
+        self.n_steps = int(result_rows(start, stop, step)) - 1
+        n_rows = check_result_size(start, stop, step, len(self.outputs), output_every)
         self.units, self.connections = dict(units), list(connections)
         self.start, self.stop, self.step_size = start, stop, step
         self.algorithm, self.scheme_name = algorithm, scheme
         self._gauss_seidel = algorithm == "gauss-seidel"
         self.progress, self.latch = progress, interrupt if interrupt is not None else NoLatch()
         self._dtype = np.dtype([("time", np.float64)] + [(o, np.float64) for o in self.outputs])
-        self._data = np.zeros((self.n_steps + 1, len(self.outputs) + 1))
+        self._data = np.zeros((n_rows, len(self.outputs) + 1))
         self.rows = 0  # rows recorded
         self.time = start  # the start of the step under way
         self.instances: dict[str, FmuInstance] = {}
@@ -327,18 +345,24 @@ class Master:
             self.close()
 
     def step_to_stop(self) -> None:
-        """Every communication step from the start to the stop time, each recorded."""
+        """Every communication step from the start to the stop time; every ``output_every``-th
+        recorded, and the last, and the one an interruption stops after."""
         latch, n_steps, start, step = self.latch, self.n_steps, self.start, self.step_size
-        advance = self.scheme.advance
+        advance, every = self.scheme.advance, self.output_every
         for k in range(n_steps):
             self.time = t = start + k * step
             last = k == n_steps - 1
             this_step = min(step, self.stop - t) if last else step  # the last ends at stop
             advance(self, t, this_step)
-            self.record(t + this_step if last else start + (k + 1) * step)
+            end = t + this_step if last else start + (k + 1) * step
+            recorded = last or (k + 1) % every == 0
+            if recorded:
+                self.record(end)
             if self.progress is not None:
                 self.progress(k + 1, n_steps)
             if latch.signum:
+                if not recorded:  # the rows so far end where the run stopped
+                    self.record(end)
                 raise interrupted(latch.signum, float(self._data[self.rows - 1, 0]), self.result())
 
     # --- parsing, once ------------------------------------------------------------------
@@ -375,6 +399,7 @@ def simulate(
     scheme: str = "auto",
     interrupt: SignalLatch | None = None,
     master_class: type[Master] | None = None,
+    output_every: int = 1,
 ) -> np.ndarray:
     """The result array of a run from ``start`` to ``stop`` [s] with communication step ``step`` [s].
 
@@ -383,6 +408,7 @@ def simulate(
     is called as progress(k, n) after step k of n. ``interrupt``: once its ``signum`` is
     non-zero, the run ends at the next step boundary with :class:`InterruptedRunError`.
     ``master_class``: a subclass of :class:`Master` that steps otherwise (the native engine's).
+    ``output_every``: record a row every that many steps (and the last; default every step).
     """
     return (master_class or Master)(
         units,
@@ -396,4 +422,5 @@ def simulate(
         scheme=scheme,
         progress=progress,
         interrupt=interrupt,
+        output_every=output_every,
     ).run()

@@ -141,6 +141,7 @@ EXPORT int lfm_run(lfm_run_t *r)
     r->fail_unit = -1;
     const double start = r->start, stop = r->stop, step = r->step;
     const long long n_steps = r->n_steps;
+    const long long every = r->output_every > 0 ? r->output_every : 1;
     for (long long k = 0; k < n_steps; k++) {
         const double t = start + (double)k * step;
         r->time = t;
@@ -152,9 +153,13 @@ EXPORT int lfm_run(lfm_run_t *r)
             ok = predict_correct(r, t, this_step, has_previous, step_previous);
         else
             ok = pass(r, t, this_step, 0, has_previous, step_previous);
-        if (!ok || !record(r, last ? t + this_step : start + (double)(k + 1) * step)) return LFM_FAILED;
+        if (!ok) return LFM_FAILED;
+        const double end = last ? t + this_step : start + (double)(k + 1) * step;
+        const int recorded = last || (k + 1) % every == 0;
+        if (recorded && !record(r, end)) return LFM_FAILED;
         if (r->progress) r->progress(k + 1, n_steps);
-        if (r->interrupt && *r->interrupt) return LFM_INTERRUPTED;
+        if (r->interrupt && *r->interrupt) /* the rows so far end where the run stopped */
+            return recorded || record(r, end) ? LFM_INTERRUPTED : LFM_FAILED;
     }
     return LFM_DONE;
 }

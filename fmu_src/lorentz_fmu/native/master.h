@@ -65,7 +65,7 @@ typedef struct {
     int scheme, gauss_seidel;
     double start, stop, step;
     long long n_steps;
-    double *data;          /* (n_steps + 1) rows of n_cols */
+    double *data;          /* 1 + ceil(n_steps / output_every) rows of n_cols */
     long long n_cols;
     long long rows;        /* in: rows recorded (1 after initialization); out: rows recorded */
     volatile int *interrupt; /* non-zero: stop at the next step boundary */
@@ -73,6 +73,9 @@ typedef struct {
     /* out */
     int fail_unit, fail_function, fail_status;
     double time; /* the start of the step under way */
+    /* in: a row every output_every steps (and the last step, and the one an interruption
+     * stops after): a long run holds only the rows it keeps */
+    long long output_every;
 } lfm_run_t;
 
 /* LFM_DONE, LFM_FAILED (fail_* say who and what) or LFM_INTERRUPTED. */

@@ -18,10 +18,13 @@ from ..errors import CoSimulationError
 from ..master import check_result_size
 
 
-def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequence[str]) -> np.ndarray:
+def simulate_libcosim(
+    ssp: str | Path, stop: float, step: float, outputs: Sequence[str], output_every: int = 1
+) -> np.ndarray:
     """Structured array (time [s], then the "component.variable" outputs), the driver's
     convention: a row at t = 0 (the values after libcosim's initialization) and one after
-    each step, at t = step, 2 step, ..., stop.
+    each step, at t = step, 2 step, ..., stop; with ``output_every`` = k, one after every
+    k-th step and the last (the values are read only then).
 
     A step libcosim refuses raises :class:`lorentz_fmu.cosim.CoSimulationError` with the rows so far."""
     from libcosimpy.CosimEnums import CosimVariableType
@@ -33,7 +36,9 @@ def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequen
         raise ValueError(f"step = {step!r} s must be positive and finite")
     if not (math.isfinite(stop) and stop >= step):
         raise ValueError(f"stop = {stop!r} s must be finite and at least one step = {step!r} s")
-    check_result_size(0.0, stop, step, len(outputs))
+    if isinstance(output_every, bool) or not isinstance(output_every, int) or output_every < 1:
+        raise ValueError(f"output_every = {output_every!r} must be a whole number of steps, at least 1")
+    check_result_size(0.0, stop, step, len(outputs), output_every)
     log_output_level(CosimLogLevel.WARNING)
     step_ns = round(step * 1e9)  # libcosim counts time in integer nanoseconds
     if step_ns <= 0 or abs(step_ns * 1e-9 - step) > 1e-15 * max(1.0, step):
@@ -59,18 +64,22 @@ def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequen
     for _, slave, vr in columns:
         initial.start_time_series(slave, vr, real)
     n = round(stop / step)
-    data = np.zeros(n + 1, dtype=[("time", float)] + [(o, float) for o in outputs])
+    data = np.zeros(-(-n // output_every) + 1, dtype=[("time", float)] + [(o, float) for o in outputs])
+    row = 1
     for k in range(1, n + 1):
         if not execution.step():
-            recorded = k if k > 1 else 0  # a refused first step is a failed initialization: no row
+            recorded = row if k > 1 else 0  # a refused first step is a failed initialization: no row
             raise CoSimulationError(f"libcosim stopped at t = {(k - 1) * step!r} s", data[:recorded].copy())
         if k == 1:
             for name, slave, vr in columns:
                 data[name][0] = _initial_value(initial, slave, vr)
                 initial.stop_time_series(slave, vr, real)
-        data["time"][k] = execution.status().current_time * 1e-9
+        if k % output_every and k != n:
+            continue
+        data["time"][row] = execution.status().current_time * 1e-9
         for name, slave, vr in columns:
-            data[name][k] = observer.last_real_values(slave, [vr])[0]
+            data[name][row] = observer.last_real_values(slave, [vr])[0]
+        row += 1
     return data
 
 

@@ -123,6 +123,7 @@ class _Run(ctypes.Structure):
         ("fail_function", ctypes.c_int),
         ("fail_status", ctypes.c_int),
         ("time", ctypes.c_double),
+        ("output_every", ctypes.c_longlong),
     ]
 
 
@@ -279,6 +280,7 @@ class NativeMaster(Master):
             0,
             0,
             self.start,
+            self.output_every,
         )
 
     def _report(self, k: int, n: int) -> None:
