@@ -223,8 +223,10 @@ def _simulate(args: argparse.Namespace, sc) -> int:
         )
         if args.plot:
             q = sc.parameters.get(torque, {}).get("Q", "default")
-            title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s, {sc.frame}-frame torque"
-            plot_coupled(finish(result), args.plot, torque, attitude, title=title)
+            coupled = f", {sc.frame}-frame torque" if torque != attitude else ""
+            rows = f", a row every {every} steps" if every > 1 else ""
+            title = f"{Path(args.scenario).stem}: Q = {q} C, step {sc.step:g} s{coupled}{rows}"
+            plot_coupled(result, args.plot, torque, attitude, title=title)
             print(f"wrote {args.plot}")
     _STOPS.after = f"after the run; all {len(result)} rows are in {out}"
     if latch.signum:  # arrived after the last step: everything is written

@@ -57,17 +57,19 @@ def to_declared(
     """[the declared ``unit``] The value of ``value`` ("25 deg") in ``unit``; ValueError
     naming ``where``, the value and the accepted units otherwise."""
     accepted = accepted_units(unit, display_units)
-    allowed = ", ".join(accepted) or "none: a plain number"
+    allowed = ", ".join(accepted)
     parsed = split_quantity(value)
     if parsed is None:
-        raise ValueError(f"{where} = {value!r} is not a number with a unit (units: {allowed})")
+        with_unit = f" (or a number and a unit: {allowed})" if allowed else ""
+        raise ValueError(f"{where} = {value!r} must be a number{with_unit}")
     number, name = parsed
     if not name:
         return number
     if name not in accepted:
-        declared = f" (declared in {unit})" if unit else ""
+        declared = f"declared in {unit}; " if unit else ""
         raise ValueError(
-            f"{where} = {value!r}: {name!r} is not a unit of this variable{declared}; units: {allowed}"
+            f"{where} = {value!r}: {name!r} is not a unit of this variable "
+            f"({declared}units: {allowed or 'none, a plain number'})"
         )
     factor, offset = accepted[name]
     return (number - offset) / factor

@@ -349,7 +349,7 @@ def validate(sc: Scenario) -> None:
         return variables[unit][var]
 
     def origin(unit: str, name: str) -> str:
-        return sc.keys.get(f"{unit}.{name}", f"{where}units.{unit}.parameters.{name}")
+        return sc.keys.get(f"{unit}.{name}", f"{where}{unit}.{name}")
 
     for unit, values in sc.parameters.items():
         for name, value in values.items():

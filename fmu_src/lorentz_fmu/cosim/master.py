@@ -196,8 +196,8 @@ class Master:
         if isinstance(output_every, bool) or not isinstance(output_every, int) or output_every < 1:
             raise ValueError(f"output_every = {output_every!r} must be a whole number of steps, at least 1")
         self.output_every = output_every
-        self.n_steps = int(result_rows(start, stop, step)) - 1
         n_rows = check_result_size(start, stop, step, len(self.outputs), output_every)
+        self.n_steps = int(result_rows(start, stop, step)) - 1
         self.units, self.connections = dict(units), list(connections)
         self.start, self.stop, self.step_size = start, stop, step
         self.algorithm, self.scheme_name = algorithm, scheme
