@@ -35,21 +35,32 @@ def _bins(n: int) -> np.ndarray | None:
     return np.unique(np.linspace(0, n, BINS + 1).astype(int)[:-1])
 
 
+def envelope(
+    t: np.ndarray, y: np.ndarray, starts: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """[units of t, then of y] Per bin (rows ``starts[i]`` to ``starts[i + 1]``): the mean
+    time, the mean, the minimum and the maximum of y."""
+    counts = np.diff(np.append(starts, len(y)))
+    return (
+        np.add.reduceat(t, starts) / counts,
+        np.add.reduceat(y, starts) / counts,
+        np.minimum.reduceat(y, starts),
+        np.maximum.reduceat(y, starts),
+    )
+
+
 def _means(t: np.ndarray, y: np.ndarray, starts: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """(t, y) averaged per bin, or as they are without bins."""
-    if starts is None:
-        return t, y
-    counts = np.diff(np.append(starts, len(y)))
-    return np.add.reduceat(t, starts) / counts, np.add.reduceat(y, starts) / counts
+    return (t, y) if starts is None else envelope(t, y, starts)[:2]
 
 
 def _band(ax, t: np.ndarray, y: np.ndarray, starts: np.ndarray | None, label: str, color=None) -> None:
     """y against t: the line, or per bin the min-max band and the mean."""
-    tm, mean = _means(t, y, starts)
-    (line,) = ax.plot(tm, mean, lw=0.9, label=label, color=color)
     if starts is None:
+        ax.plot(t, y, lw=0.9, label=label, color=color)
         return
-    lo, hi = np.minimum.reduceat(y, starts), np.maximum.reduceat(y, starts)
+    tm, mean, lo, hi = envelope(t, y, starts)
+    (line,) = ax.plot(tm, mean, lw=0.9, label=label, color=color)
     ax.fill_between(tm, lo, hi, color=line.get_color(), alpha=0.25, lw=0)
 
 

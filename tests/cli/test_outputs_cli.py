@@ -132,3 +132,22 @@ def test_a_wrong_unit_in_the_file_names_file_key_value_and_units(fmu_dir, tmp_pa
         f"{path}: torque.inc = '25 m': 'm' is not a unit of this variable (declared in rad; units: rad, deg)"
         in line
     )
+
+
+def test_the_files_output_interval_and_its_mistakes(fmu_dir, tmp_path, capsys):
+    text = SCENARIO.read_text().replace("step = 0.1 ", 'step = 0.1\noutput_interval = "0.5 s"\n', 1)
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    out = tmp_path / "r.csv"
+    assert run(capsys, path, "--stop", 1, "--build-dir", fmu_dir, "--out", out)[0] == 0
+    assert np.allclose(read_csv(str(out))["time"], [0.0, 0.5, 1.0], rtol=0.0, atol=1e-12)
+    code, err = run(capsys, path, "--stop", 1, "--step", 0.3, "--build-dir", fmu_dir, "--out", out)
+    assert code == 2
+    line = one_error(err)
+    assert (
+        f"{path}: simulation.output_interval: output interval = 0.5 s must be a positive whole multiple"
+        in line
+    )
+    path.write_text(text.replace('"0.5 s"', '"fast"'))
+    line = one_error(run(capsys, path, "--build-dir", fmu_dir, "--out", out)[1])
+    assert f"{path}: simulation.output_interval = 'fast' must be a number of seconds" in line

@@ -107,3 +107,44 @@ def test_other_instance_name():
     res.dtype.names = [n.replace("attitude.", "sc.") for n in res.dtype.names]
     out = with_derived(res, attitude="sc")
     assert np.max(np.abs(out["sc.spin_ra"] - [1.0, 2.0, 3.0])) < ANGLE_TOL_DEG
+
+
+def test_the_figures_bands_hold_a_fast_oscillations_envelope():
+    from lorentz_fmu.plot import _bins, envelope
+
+    # a 0.57 Hz spin-like oscillation under a one-orbit modulation, 10 samples a second
+    t = np.arange(0.0, 5989.0, 0.1)
+    amplitude = 2.0 + np.sin(2 * np.pi * t / 5989.0)
+    y = amplitude * np.sin(3.56 * t)
+    starts = _bins(len(t))
+    assert 250 <= len(starts) <= 300 and starts[0] == 0
+    tm, mean, lo, hi = envelope(t, y, starts)
+    # within a 20 s bin the amplitude moves by at most 2 pi 20 / 5989 = 0.021
+    a = 2.0 + np.sin(2 * np.pi * tm / 5989.0)
+    assert np.max(np.abs(hi - a)) < 0.03 and np.max(np.abs(lo + a)) < 0.03
+    assert np.max(np.abs(mean)) < 0.1  # about 35 periods a bin average out
+    assert _bins(100) is None  # few rows: drawn as lines
+
+
+def test_one_instance_that_is_both_units_gives_each_column_once():
+    from lorentz_fmu.plot import plot_columns
+
+    assert len(plot_columns("sc", "sc")) == len(set(plot_columns("sc", "sc"))) == 13
+    assert len(plot_columns()) == 13
+
+
+@pytest.mark.slow  # matplotlib's import and rendering: seconds
+def test_the_figure_is_written_for_a_charged_spacecraft_result(tmp_path):
+    pytest.importorskip("matplotlib")
+    from lorentz_fmu.plot import plot_columns, plot_coupled
+
+    t = np.linspace(0.0, 86400.0, 2000)
+    cols = plot_columns("sc", "sc")
+    res = np.zeros(len(t), dtype=[("time", float)] + [(c, float) for c in cols])
+    res["time"] = t
+    H = 100.0 * _unit(30.0 + 1e-4 * t, 60.0)
+    for i, v in enumerate(("HX", "HY", "HZ")):
+        res[f"sc.{v}"] = H[:, i]
+    res["sc.wz"], res["sc.B"], res["sc.MX"] = 3.56, 3e-5, 1e-9 * np.sin(t)
+    path = plot_coupled(res, tmp_path / "f.png", "sc", "sc", title="synthetic")
+    assert path.stat().st_size > 30_000
