@@ -39,20 +39,20 @@ def split_quantity(text: str) -> tuple[float, str] | None:
 
 
 def accepted_units(
-    unit: str, display_units: Mapping[str, tuple[float, float]] = ()
+    unit: str, display_units: Mapping[str, tuple[float, float]] | None = None
 ) -> dict[str, tuple[float, float]]:
     """unit -> (factor, offset) of every unit a variable declared in ``unit`` accepts:
     ``unit`` itself, then its ``display_units`` (from the modelDescription: name ->
     (factor, offset), display value = factor * value + offset), then :data:`EXTRA_UNITS`."""
     accepted = {unit: (1.0, 0.0)} if unit else {}
-    accepted.update(dict(display_units))
+    accepted.update(display_units or {})
     for name, factor in EXTRA_UNITS.get(unit, {}).items():
         accepted.setdefault(name, (factor, 0.0))
     return accepted
 
 
 def to_declared(
-    where: str, value: str, unit: str, display_units: Mapping[str, tuple[float, float]] = ()
+    where: str, value: str, unit: str, display_units: Mapping[str, tuple[float, float]] | None = None
 ) -> float:
     """[the declared ``unit``] The value of ``value`` ("25 deg") in ``unit``; ValueError
     naming ``where``, the value and the accepted units otherwise."""

@@ -57,7 +57,7 @@ class Scenario:
     """A coupled run, ready for :func:`lorentz_fmu.cosim.simulate`."""
 
     units: dict[str, Path]  # instance -> FMU file, in Gauss-Seidel order
-    parameters: dict[str, dict[str, float | int]]
+    parameters: dict[str, dict[str, float | int | str]]  # text: a number with a unit, for validate
     connections: list[Connection]
     start: float = 0.0
     stop: float = 10.0
@@ -367,7 +367,7 @@ def validate(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be an integer")
             if v.type == "Real" and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be a number")
-            if v.type == "Real" and not math.isfinite(value):
+            if v.type == "Real" and not math.isfinite(float(value)):
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be finite")
     for c in sc.connections:
         lookup(c.source, "connection source")
