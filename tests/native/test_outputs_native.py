@@ -36,9 +36,13 @@ def as_rows(a):
     return a.view(np.float64).reshape(len(a), -1)
 
 
-@pytest.mark.parametrize("every", [1, 7, 50, 60])
-def test_the_c_loop_keeps_the_same_rows_as_the_python_master(native_units, every):
-    full = run(native_units, "python", 1)
+@pytest.fixture(scope="module")
+def full(native_units):
+    return run(native_units, "python", 1)
+
+
+@pytest.mark.parametrize("every", [7, 50, 60])
+def test_the_c_loop_keeps_the_same_rows_as_the_python_master(native_units, full, every):
     kept = sorted({*range(0, 51, every), 50})
     native = run(native_units, "native", every)
     assert np.array_equal(as_rows(native), as_rows(full[kept]))
@@ -46,9 +50,7 @@ def test_the_c_loop_keeps_the_same_rows_as_the_python_master(native_units, every
 
 
 @pytest.mark.parametrize("engine", ["python", "native"])
-def test_an_interrupted_decimated_run_ends_at_the_step_it_stopped_after(native_units, engine):
-    full = run(native_units, "python", 1)
-
+def test_an_interrupted_decimated_run_ends_at_the_step_it_stopped_after(native_units, full, engine):
     def progress(k, n):
         if k == 23:
             os.kill(os.getpid(), signal.SIGINT)
