@@ -1,5 +1,7 @@
 """Scenario files (TOML): the units as named instances, their parameters, the coupling,
-the communication step, the stop time and the recorded outputs.
+the communication step, the stop time, the recorded outputs (FMU outputs and the derived
+spin-axis columns of :mod:`lorentz_fmu.derived`) and the output interval. A Real parameter
+may be a number with a unit (``inc = "25 deg"``, :mod:`lorentz_fmu.quantities`).
 
 Everything is checked against the units' modelDescriptions before anything runs; a
 problem raises :class:`ScenarioError` with one message that says what and where.
