@@ -32,19 +32,21 @@ def _cmd_build(args: argparse.Namespace) -> int:
 class _Progress:
     """A progress bar on stderr, shown only once a run has taken more than a second."""
 
-    def __init__(self, label: str):
+    def __init__(self, label: str, what: str = "steps"):
         self.label, self.start, self.last, self.shown = label, time.perf_counter(), 0.0, False
-        self.tty = sys.stderr.isatty()
+        self.tty, self.what, self.k0 = sys.stderr.isatty(), what, None
 
-    def __call__(self, k: int, n: int) -> None:
+    def __call__(self, k: int, n: int, failed: int | None = None) -> None:
         now = time.perf_counter()
+        self.k0 = k if self.k0 is None else self.k0  # what was done before (a resumed study)
         if now - self.start < 1.0 or (now - self.last < (0.2 if self.tty else 5.0) and k < n):
             return
         self.last, self.shown = now, True
-        frac = k / n
+        frac, rate = k / n, (k - self.k0) / (now - self.start)
         bar = "#" * int(30 * frac)
-        eta = (now - self.start) * (1 - frac) / max(frac, 1e-9)
-        line = f"{self.label} [{bar:<30}] {100 * frac:5.1f}% {k}/{n} steps, {eta:.0f} s left"
+        eta = f"{(n - k) / rate:.0f} s left" if rate > 0 else "time left unknown"
+        more = f", {failed} failed" if failed else ""
+        line = f"{self.label} [{bar:<30}] {100 * frac:5.1f}% {k}/{n} {self.what}{more}, {eta}"
         print(("\r" + line) if self.tty else line, end="" if self.tty else "\n", file=sys.stderr, flush=True)
 
     def close(self) -> None:
@@ -222,6 +224,73 @@ def _simulate(args: argparse.Namespace, sc) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from .cosim import InterruptedRunError, SignalLatch
+    from .study import Study, StudyError, choose_executor, dask_available, parse_vary, plan, plot_study
+
+    points = plan([parse_vary(v) for v in args.vary], args.samples, args.seed)
+    workers = args.workers or ((os.cpu_count() or 1) if dask_available() else 1)
+    out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}_study.csv")
+    if args.plot:
+        _check_plot_format(Path(args.plot))
+        _check_output(Path(args.plot), "--plot")
+    study = Study.from_scenario(
+        args.scenario,
+        stop_time=args.stop,
+        step_size=args.step,
+        sets=args.set,
+        native=args.native,
+        engine=args.engine,
+        scheme=args.scheme,
+        build_dir=args.build_dir,
+    )
+    _STOPS.check()
+    serial = choose_executor("auto", workers, args.scheduler) == "serial"
+    where = (
+        f"the cluster at {args.scheduler}"
+        if args.scheduler
+        else "this process (serially)"
+        if serial
+        else f"a local Dask cluster of {workers} worker(s)"
+    )
+    progress = _Progress(f"sweep {Path(args.scenario).stem}", "runs")
+    _STOPS.after = f"with the finished runs in {out}; the same command resumes the study"
+    started = time.perf_counter()
+    # A serial study runs in this process: a signal stops its run at a step boundary. Under
+    # Dask a signal raises here at once and the cluster is closed on the way out.
+    with SignalLatch((signal.SIGINT, signal.SIGTERM)) if serial else _no_latch() as latch:
+        try:
+            rows = study.run(
+                points, out, workers=workers, scheduler=args.scheduler, progress=progress, interrupt=latch
+            )
+        except InterruptedRunError as exc:
+            raise _Stopped(exc.signum) from None
+        finally:
+            progress.close()
+    if latch is not None and latch.signum:
+        raise _Stopped(latch.signum)
+    if len(rows) != len(points):  # pragma: no cover - only an interrupt leaves a study short
+        raise StudyError(f"the study stopped after {len(rows)} of {len(points)} runs")
+    failed = sum(r["status"] != "ok" for r in rows)
+    print(
+        f"{len(rows)} runs ({len(rows) - failed} ok, {failed} failed) of {study.job.stop - study.job.start:g} s "
+        f"at {study.job.step:g} s in {time.perf_counter() - started:.1f} s on {where}; wrote {out}"
+    )
+    if args.plot:
+        title = f"{Path(args.scenario).stem}: {study.job.stop - study.job.start:g} s at {study.job.step:g} s"
+        plot_study(rows, list(points[0]), args.plot, title=title)
+        print(f"wrote {args.plot}")
+    return 0
+
+
+class _no_latch:  # noqa: N801 - stands where a SignalLatch would
+    def __enter__(self) -> None:
+        return None
+
+    def __exit__(self, *exc: object) -> None:
+        return None
+
+
 def host_environment() -> dict[str, str]:
     """The environment a non-Python FMI host needs to run this project's pythonfmu FMUs
     with this Python: its shared libpython preloaded, and its home (the FMUs import only
@@ -312,6 +381,42 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--native; else Python), python, or native (in C, bit-identical; native units only)",
     )
     p_sim.set_defaults(func=_cmd_simulate)
+    p_sw = sub.add_parser(
+        "sweep",
+        help="run a scenario over many parameter values (one Dask task per run), one CSV row per run",
+        description="SPEC: a list v1,v2,... | linspace:lo:hi:n | logspace:a:b:n (10**a..10**b) | "
+        "uniform:lo:hi | loguniform:lo:hi (random, with --samples). Several --vary make a grid.",
+    )
+    p_sw.add_argument("scenario", help="scenario: a TOML file or an .ssp package")
+    p_sw.add_argument(
+        "--vary",
+        action="append",
+        required=True,
+        metavar="UNIT.NAME=SPEC",
+        help="a varied parameter, e.g. --vary torque.Q=logspace:-6:0:7 (repeatable: a grid)",
+    )
+    p_sw.add_argument("--samples", type=int, help="random draws of the uniform/loguniform parameters")
+    p_sw.add_argument("--seed", type=int, default=0, help="seed of the random draws (default 0)")
+    p_sw.add_argument(
+        "--workers",
+        type=int,
+        help="worker processes of the local Dask cluster (default: the CPU count; 1 without Dask: serial)",
+    )
+    p_sw.add_argument("--scheduler", metavar="ADDRESS", help="a running Dask scheduler, e.g. tcp://host:8786")
+    p_sw.add_argument(
+        "--out", help="CSV (or .parquet, with the CSV beside it) of the study (default: <scenario>_study.csv)"
+    )
+    p_sw.add_argument("--plot", metavar="PNG", help="also draw the summary against the first --vary")
+    p_sw.add_argument("--stop", type=float, help="stop time [s] of every run (overrides the file)")
+    p_sw.add_argument("--step", type=float, help="communication step [s] (overrides the file)")
+    p_sw.add_argument(
+        "--set", action="append", default=[], metavar="UNIT.NAME=VALUE", help="a fixed parameter (repeatable)"
+    )
+    p_sw.add_argument("--scheme", choices=["auto", "hold", "extrapolate", "predictor-corrector"])
+    p_sw.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
+    p_sw.add_argument("--native", action="store_true", help="run the native C build of the units")
+    p_sw.add_argument("--engine", choices=["python", "native", "auto"], default="auto")
+    p_sw.set_defaults(func=_cmd_sweep)
     p_env = sub.add_parser("host-env", help="print what a non-Python FMI host needs to load the FMUs")
     p_env.set_defaults(func=_cmd_host_env)
     p_cc = sub.add_parser(
@@ -329,7 +434,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         if not isinstance(info.exc_value, _Stopped):
             unraisable(info)
 
-    if args.command == "simulate" and threading.current_thread() is threading.main_thread():
+    if args.command in ("simulate", "sweep") and threading.current_thread() is threading.main_thread():
         sys.unraisablehook = quiet_stops
         # Before and after the run (no unit loaded), a signal ends the command at once, with
         # its temporary folders removed; during the run simulate() defers it to a step boundary.

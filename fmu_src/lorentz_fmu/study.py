@@ -326,6 +326,7 @@ class Study:
         start_values: Mapping[str, Number] | None = None,
         native: bool = False,
         engine: str = "python",
+        scheme: str | None = None,
         build_dir: str | Path = "build",
     ) -> Study:
         """Read a TOML scenario (or .ssp), apply ``stop_time``/``step_size`` [s], the
@@ -340,6 +341,7 @@ class Study:
         sc = open_scenario(path, build_dir=build_dir)
         try:
             scn.apply_overrides(sc, stop_time, step_size, list(sets))
+            sc.scheme = scheme or sc.scheme
             try:
                 extra = split_start_values(start_values, list(sc.units))
             except ValueError as exc:
@@ -414,7 +416,8 @@ class Study:
         progress: Callable[[int, int, int], None] | None = None,
         interrupt=None,
     ) -> list[Row]:
-        """Run ``points`` and return their rows (plan order). ``out``: the CSV to append
+        """Run ``points`` and return their rows (plan order; fewer when ``interrupt``, a
+        :class:`~lorentz_fmu.cosim.SignalLatch`, caught a signal between serial runs). ``out``: the CSV to append
         rows to as they finish (resumed if it holds this study's rows). ``executor``:
         "serial" (in this process), "dask" (a LocalCluster of ``workers`` processes, one
         thread each, or the running ``scheduler``'s cluster, "tcp://host:port"), or "auto":
@@ -429,7 +432,7 @@ class Study:
         record = Record(Path(out), identity, varied) if out is not None else None
         done = record.done() if record else {}
         todo = [p for p in points if run_key(p) not in done]
-        executor = _choose_executor(executor, workers, scheduler)
+        executor = choose_executor(executor, workers, scheduler)
         rows: dict[str, Row] = dict(done)
         failed = 0
         if progress:
@@ -447,12 +450,15 @@ class Study:
 
         if executor == "serial":
             for p in todo:
+                if interrupt is not None and interrupt.signum:
+                    break  # a signal between runs: stop here, the record has every finished run
                 finished(run_one(self.job, p, interrupt=interrupt))
         elif todo:
             _run_dask(self, todo, workers, scheduler, finished)
-        ordered = [rows[run_key(p)] for p in points]
-        if record:
-            record.finish(ordered, [r for k, r in rows.items() if k not in {run_key(p) for p in points}])
+        keys = [run_key(p) for p in points]
+        ordered = [rows[k] for k in keys if k in rows]
+        if record and len(ordered) == len(points):
+            record.finish(ordered, [r for k, r in rows.items() if k not in set(keys)])
         return ordered
 
 
@@ -464,7 +470,9 @@ def dask_available() -> bool:
     return True
 
 
-def _choose_executor(executor: str, workers: int, scheduler: str | None) -> str:
+def choose_executor(executor: str, workers: int, scheduler: str | None) -> str:
+    """"serial" or "dask": what ``executor`` ("auto", "serial", "dask") means with this many
+    ``workers`` and this ``scheduler``; :class:`StudyError` where it cannot be."""
     if executor not in ("auto", "serial", "dask"):
         raise StudyError(f"executor {executor!r} must be auto, serial or dask")
     if not isinstance(workers, int) or workers < 1:
