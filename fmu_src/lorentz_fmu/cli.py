@@ -34,15 +34,16 @@ class _Progress:
 
     def __init__(self, label: str, what: str = "steps"):
         self.label, self.start, self.last, self.shown = label, time.perf_counter(), 0.0, False
-        self.tty, self.what, self.k0 = sys.stderr.isatty(), what, None
+        self.tty, self.what = sys.stderr.isatty(), what
+        self.k0: int | None = None
 
     def __call__(self, k: int, n: int, failed: int | None = None) -> None:
         now = time.perf_counter()
-        self.k0 = k if self.k0 is None else self.k0  # what was done before (a resumed study)
+        k0 = self.k0 = k if self.k0 is None else self.k0  # what was done before (a resumed study)
         if now - self.start < 1.0 or (now - self.last < (0.2 if self.tty else 5.0) and k < n):
             return
         self.last, self.shown = now, True
-        frac, rate = k / n, (k - self.k0) / (now - self.start)
+        frac, rate = k / n, (k - k0) / (now - self.start)
         bar = "#" * int(30 * frac)
         eta = f"{(n - k) / rate:.0f} s left" if rate > 0 else "time left unknown"
         more = f", {failed} failed" if failed else ""
@@ -272,8 +273,9 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     if len(rows) != len(points):  # pragma: no cover - only an interrupt leaves a study short
         raise StudyError(f"the study stopped after {len(rows)} of {len(points)} runs")
     failed = sum(r["status"] != "ok" for r in rows)
+    span = study.job.stop - study.job.start
     print(
-        f"{len(rows)} runs ({len(rows) - failed} ok, {failed} failed) of {study.job.stop - study.job.start:g} s "
+        f"{len(rows)} runs ({len(rows) - failed} ok, {failed} failed) of {span:g} s "
         f"at {study.job.step:g} s in {time.perf_counter() - started:.1f} s on {where}; wrote {out}"
     )
     if args.plot:

@@ -38,7 +38,6 @@ import os
 import random
 import tempfile
 import time
-import traceback
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,7 +80,7 @@ class Axis:
     text: str = ""
 
     @property
-    def random(self) -> bool:
+    def is_random(self) -> bool:
         return self.kind in RANDOM_KINDS
 
     def values(self) -> list[Number]:
@@ -114,7 +113,9 @@ def parse_vary(text: str) -> Axis:
         values = tuple(_number(v, where) for v in spec.split(","))
         return Axis(name, "list", values, text)
     if kind not in SPEC_KINDS[1:]:
-        raise StudyError(f"{where}: unknown SPEC kind {kind!r} (kinds: a list a,b,c, {', '.join(SPEC_KINDS[1:])})")
+        raise StudyError(
+            f"{where}: unknown SPEC kind {kind!r} (kinds: a list a,b,c, {', '.join(SPEC_KINDS[1:])})"
+        )
     parts = rest.split(":")
     if kind in RANDOM_KINDS:
         if len(parts) != 2:
@@ -145,14 +146,16 @@ def plan(axes: Sequence[Axis], samples: int | None = None, seed: int = 0) -> lis
     for n in names:
         if names.count(n) > 1:
             raise StudyError(f"--vary {n}: the parameter is varied twice")
-    randoms = [a for a in axes if a.random]
+    randoms = [a for a in axes if a.is_random]
     if randoms and not samples:
         raise StudyError(f"--vary {randoms[0].text!r}: random values need --samples N (N >= 1)")
     if samples is not None and samples < 1:
         raise StudyError(f"--samples {samples}: must be >= 1")
     if samples and not randoms:
-        raise StudyError(f"--samples {samples}: no --vary draws random values (uniform:lo:hi, loguniform:lo:hi)")
-    grid_axes = [a for a in axes if not a.random]
+        raise StudyError(
+            f"--samples {samples}: no --vary draws random values (uniform:lo:hi, loguniform:lo:hi)"
+        )
+    grid_axes = [a for a in axes if not a.is_random]
     rng = random.Random(seed)
     draws = [{a.name: a.draw(rng) for a in randoms} for _ in range(samples or 1)]
     points = []
@@ -243,7 +246,9 @@ def _reason(exc: BaseException) -> str:
     return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
 
 
-def run_one(job: Job, point: Mapping[str, Number], files: Mapping[str, FmuFile] | None = None, interrupt=None) -> Row:
+def run_one(
+    job: Job, point: Mapping[str, Number], files: Mapping[str, FmuFile] | None = None, interrupt=None
+) -> Row:
     """One run of ``job`` at ``point``, as a row (never raises for a failing run: its status
     says why; a signal through ``interrupt`` does raise). ``files``: the FMUs as bytes, for
     a worker that does not share the client's disk (else the job's paths are used)."""
@@ -273,11 +278,28 @@ def run_one(job: Job, point: Mapping[str, Number], files: Mapping[str, FmuFile] 
         raise
     except Exception as exc:  # the run's failure is its row's result, not the study's
         status = f"failed: {_reason(exc)}"
-    return {"run": run_id(point), **point, **summary, "wall_s": time.perf_counter() - started, "status": status}
+    return {
+        "run": run_id(point),
+        **point,
+        **summary,
+        "wall_s": time.perf_counter() - started,
+        "status": status,
+    }
 
 
 def _flatten(parameters: Mapping[str, Mapping[str, Number]]) -> dict[str, Number]:
     return {f"{unit}.{k}": v for unit, table in parameters.items() for k, v in table.items()}
+
+
+def _as_declared(values: Mapping[str, Number], variables: Mapping[str, Mapping]) -> dict[str, Number]:
+    """``values`` as their parameters are declared: a Real's as a float (``--set torque.d=2``
+    is 2.0), an Integer's whole float as an int (linspace:1:2:2 gives 1 and 2)."""
+    out: dict[str, Number] = {}
+    for k, v in values.items():
+        kind = variables[k.partition(".")[0]][k.partition(".")[2]].type
+        whole = isinstance(v, float) and v.is_integer()
+        out[k] = float(v) if kind == "Real" else int(v) if kind == "Integer" and whole else v
+    return out
 
 
 def _sha256(path: str | Path) -> str:
@@ -308,12 +330,11 @@ class Study:
                 raise StudyError(f"--vary {name}: {name} is an {v.causality}, not a parameter")
             for p in points:
                 value = p[name]
-                if v.type == "Integer" and not isinstance(value, int):
+                if v.type == "Integer" and not float(value).is_integer():
                     raise StudyError(f"--vary {name}: {value!r} is not a whole number ({name} is an Integer)")
                 if v.type == "Real" and not math.isfinite(value):
                     raise StudyError(f"--vary {name}: {value!r} must be finite")
-        reals = {n for n in points[0] if self.variables[n.partition(".")[0]][n.partition(".")[2]].type == "Real"}
-        return [{n: float(v) if n in reals else v for n, v in p.items()} for p in points]
+        return [_as_declared(p, self.variables) for p in points]
 
     @classmethod
     def from_scenario(
@@ -337,6 +358,7 @@ class Study:
         from . import scenario as scn
         from .api import open_scenario, prepare_scenario, split_start_values
         from .cosim.engines.native import choose_engine
+        from .derived import source_columns
 
         sc = open_scenario(path, build_dir=build_dir)
         try:
@@ -357,7 +379,7 @@ class Study:
                     f"{path}: a study summarizes the spin axis of a {' or '.join(ATTITUDE_MODELS)} unit; "
                     "this scenario has none"
                 )
-            wanted = [f"{attitude}.{v}" for v in ("wx", "wy", "wz", "HX", "HY", "HZ")]
+            wanted = source_columns(attitude)
             if torque is not None:
                 wanted += [f"{torque}.{v}" for v in ("MX", "MY", "MZ")]
             sc.outputs = list(dict.fromkeys([*sc.outputs, *wanted]))
@@ -377,7 +399,7 @@ class Study:
                 start=sc.start,
                 stop=sc.stop,
                 step=sc.step,
-                start_values=_flatten(sc.parameters),
+                start_values=_as_declared(_flatten(sc.parameters), variables),
                 outputs=tuple(sc.outputs),
                 algorithm=sc.algorithm,
                 scheme=sc.scheme,
@@ -417,9 +439,9 @@ class Study:
         interrupt=None,
     ) -> list[Row]:
         """Run ``points`` and return their rows (plan order; fewer when ``interrupt``, a
-        :class:`~lorentz_fmu.cosim.SignalLatch`, caught a signal between serial runs). ``out``: the CSV to append
-        rows to as they finish (resumed if it holds this study's rows). ``executor``:
-        "serial" (in this process), "dask" (a LocalCluster of ``workers`` processes, one
+        :class:`~lorentz_fmu.cosim.SignalLatch`, caught a signal between serial runs).
+        ``out``: the CSV to append rows to as they finish (resumed if it holds this study's
+        rows). ``executor``: "serial" (in this process), "dask" (a LocalCluster of ``workers`` processes, one
         thread each, or the running ``scheduler``'s cluster, "tcp://host:port"), or "auto":
         Dask unless ``workers`` is 1 with no scheduler and Dask is not installed.
         ``progress(done, total, failed)`` after every run."""
@@ -471,7 +493,7 @@ def dask_available() -> bool:
 
 
 def choose_executor(executor: str, workers: int, scheduler: str | None) -> str:
-    """"serial" or "dask": what ``executor`` ("auto", "serial", "dask") means with this many
+    """ "serial" or "dask": what ``executor`` ("auto", "serial", "dask") means with this many
     ``workers`` and this ``scheduler``; :class:`StudyError` where it cannot be."""
     if executor not in ("auto", "serial", "dask"):
         raise StudyError(f"executor {executor!r} must be auto, serial or dask")
@@ -572,9 +594,9 @@ class Record:
             before = json.loads(self.meta.read_text())
         except (OSError, ValueError) as exc:
             raise StudyError(f"{self.meta}: cannot read the study's record: {exc}") from None
-        changed = [k for k in sorted(set(before) | set(self.identity)) if before.get(k) != self.identity.get(k)]
+        changed = _differences(before, self.identity)
         if changed:
-            said = "; ".join(f"{k}: was {before.get(k)!r}, now {self.identity.get(k)!r}" for k in changed[:3])
+            said = "; ".join(changed[:3]) + ("; ..." if len(changed) > 3 else "")
             raise StudyError(
                 f"--out {self.path} holds another study ({said}); pick another --out, or remove "
                 f"{self.path} and {self.meta.name} to start again"
@@ -619,6 +641,23 @@ class Record:
             write_parquet(rows, self.columns, self.parquet)
 
 
+def _differences(before: Mapping[str, object], now: Mapping[str, object]) -> list[str]:
+    """What differs between two studies' records, a table's entries one by one
+    ("stop: was 600.0, now 300.0", "fixed torque.d: was 1.0, now 2.0")."""
+    said = []
+    for k in sorted(set(before) | set(now)):
+        a, b = before.get(k), now.get(k)
+        if isinstance(a, dict) and isinstance(b, dict):
+            said += [
+                f"{k} {sub}: was {a.get(sub, '(unset)')!r}, now {b.get(sub, '(unset)')!r}"
+                for sub in sorted(set(a) | set(b))
+                if a.get(sub, "(unset)") != b.get(sub, "(unset)")
+            ]
+        elif a != b:
+            said.append(f"{k}: was {a!r}, now {b!r}")
+    return said
+
+
 def parquet_available() -> bool:
     try:
         import pyarrow  # noqa: F401
@@ -661,7 +700,7 @@ def plot_study(rows: Sequence[Row], varied: Sequence[str], path: str | Path, tit
     second = varied[1] if len(varied) > 1 else None
     few = second is not None and len({r[second] for r in ok}) <= 8
     for r in ok:
-        groups.setdefault(r[second] if few else None, []).append(r)
+        groups.setdefault(r[second] if second is not None and few else None, []).append(r)
     panels = [
         ("drift_deg", "spin-axis drift [deg]"),
         ("spin_rate_change_rad_s", "|spin-rate change| [rad/s]"),
