@@ -88,8 +88,9 @@ class Axis:
         if self.kind == "list":
             return list(self.args)
         lo, hi, n = self.args
-        grid = np.linspace(lo, hi, int(n))
-        return [float(v) for v in (10.0**grid if self.kind == "logspace" else grid)]
+        grid = [float(v) for v in np.linspace(lo, hi, int(n))]
+        # Python's pow of a whole exponent gives the decimal power exactly (1e-05, not 9.99...e-06)
+        return [10.0**v for v in grid] if self.kind == "logspace" else grid
 
     def draw(self, rng: random.Random) -> float:
         """One random value of a uniform or loguniform axis."""

@@ -26,6 +26,8 @@ def test_grid_is_every_combination_last_axis_fastest():
         assert list(p) == ["torque.Q", "torque.torque_model"]
         assert p["torque.Q"] == pytest.approx(q, rel=1e-15)
         assert p["torque.torque_model"] == m and isinstance(p["torque.torque_model"], int)
+    decades = plan([parse_vary("torque.Q=logspace:-7:1:9")])
+    assert [p["torque.Q"] for p in decades] == [1e-7, 1e-6, 1e-5, 1e-4, 1e-3, 1e-2, 0.1, 1.0, 10.0]  # exactly
     lin = plan([parse_vary("torque.inc=linspace:0:1:5")])
     assert [p["torque.inc"] for p in lin] == [0.0, 0.25, 0.5, 0.75, 1.0]
 
