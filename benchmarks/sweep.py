@@ -67,7 +67,7 @@ def main() -> None:
                 n_workers=n,
                 threads_per_worker=1,
                 processes=True,
-                dashboard_address=None,
+                dashboard_address=":0",
                 silence_logs=logging.ERROR,
             )
             startup[n] = time.perf_counter() - t

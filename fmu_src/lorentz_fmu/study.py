@@ -442,20 +442,21 @@ class Study:
         """Run ``points`` and return their rows (plan order; fewer when ``interrupt``, a
         :class:`~lorentz_fmu.cosim.SignalLatch`, caught a signal between serial runs).
         ``out``: the CSV to append rows to as they finish (resumed if it holds this study's
-        rows). ``executor``: "serial" (in this process), "dask" (a LocalCluster of ``workers`` processes, one
-        thread each, or the running ``scheduler``'s cluster, "tcp://host:port"), or "auto":
-        Dask unless ``workers`` is 1 with no scheduler and Dask is not installed.
+        rows). ``executor``: "serial" (in this process), "dask" (a LocalCluster of
+        ``workers`` processes, one thread each, or the running ``scheduler``'s cluster,
+        "tcp://host:port"), or "auto": Dask unless ``workers`` is 1 with no scheduler and
+        Dask is not installed.
         ``progress(done, total, failed)`` after every run."""
         if not points:
             raise StudyError("the study plans no runs")
         points = self.check(points)
+        executor = choose_executor(executor, workers, scheduler)  # before any file is made
         varied = list(points[0])
         fixed = {k: v for k, v in self.job.start_values.items() if k not in varied}
         identity = {**self.identity, "varied": varied, "fixed": fixed}
         record = Record(Path(out), identity, varied) if out is not None else None
         done = record.done() if record else {}
         todo = [p for p in points if run_key(p) not in done]
-        executor = choose_executor(executor, workers, scheduler)
         rows: dict[str, Row] = dict(done)
         failed = 0
         if progress:
@@ -530,7 +531,7 @@ def _run_dask(study: Study, todo: Sequence[Point], workers: int, scheduler: str 
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=None,
+            dashboard_address=":0",  # its HTTP server on a free port: 8787 may be taken
             silence_logs=logging.ERROR,
         )
         client = Client(cluster)
