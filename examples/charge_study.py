@@ -40,8 +40,8 @@ def charge_study(
     study = Study.from_scenario(SCENARIO, stop_time=stop, step_size=step, build_dir=build_dir)
     models = parse_vary("torque.torque_model=1,2")
     by_charge = plan([models, parse_vary(f"torque.Q={charges}")])
-    incs = ",".join(repr(math.radians(i)) for i in inclinations_deg)
-    by_inc = plan([models, parse_vary(f"torque.inc={incs}")])
+    incs = ",".join(f"{i:g}" for i in inclinations_deg)
+    by_inc = plan([models, parse_vary(f"torque.inc={incs} deg")])  # the table holds radians
     out = Path(out_dir)
     rows_q = study.run(by_charge, out / "charge_study_Q.csv", workers=workers, executor=executor)
     at_1C = Study.from_scenario(
@@ -73,7 +73,7 @@ def plot(rows_q: list[dict], rows_inc: list[dict], path: str | Path) -> Path:
     b.set_xlabel("orbit inclination [deg]")
     b.set_title("against the inclination (Q = 1 C)", fontsize=10)
     for ax in (a, b):
-        ax.grid(alpha=0.3, which="both")
+        ax.grid(alpha=0.3)
         ax.legend(fontsize=8)
     fig.suptitle("reference spinner: drift of the spin axis (H in N) over one orbit", fontsize=11)
     fig.tight_layout()

@@ -11,7 +11,9 @@ A SPEC (``--vary unit.var=SPEC``) is one of:
 - a list ``v1,v2,...`` (one value is a list of one); integer literals stay integers;
 - ``linspace:lo:hi:n``: n evenly spaced values from lo to hi, both included;
 - ``logspace:a:b:n``: n values 10**a ... 10**b, evenly spaced in the exponent;
-- ``uniform:lo:hi`` or ``loguniform:lo:hi``: random draws, one per sample (``samples``).
+- ``uniform:lo:hi`` or ``loguniform:lo:hi``: random draws, one per sample (``samples``);
+- any of these followed by a space and a unit the parameter accepts (``linspace:0:90:7 deg``,
+  ``7000,7500 km``; see docs/usage.md): the values are in that unit, the table's in SI.
 
 The lists and ranges make a grid (every combination). The random parameters are drawn
 together, ``samples`` times, from ``random.Random(seed)`` (the same seed, the same draws);
@@ -41,13 +43,14 @@ import time
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .scenario import ScenarioError
 
 Number = float | int
-Point = dict[str, Number]  # "torque.Q" -> value
+Point = dict[str, Number | str]  # "torque.Q" -> value, in the declared unit or as text "30 deg"
 Row = dict[str, object]
 
 # The summary columns of a row, each with its unit in the name.
@@ -78,26 +81,30 @@ class Axis:
     kind: str
     args: tuple[Number, ...]
     text: str = ""
+    unit: str = ""  # the values' unit ("" for the parameter's declared unit)
 
     @property
     def is_random(self) -> bool:
         return self.kind in RANDOM_KINDS
 
-    def values(self) -> list[Number]:
-        """The grid values of a list, linspace or logspace axis."""
+    def _with_unit(self, value: Number) -> Number | str:
+        return f"{value!r} {self.unit}" if self.unit else value
+
+    def values(self) -> list[Number | str]:
+        """The grid values of a list, linspace or logspace axis (as text with the unit, if any)."""
         if self.kind == "list":
-            return list(self.args)
+            return [self._with_unit(v) for v in self.args]
         lo, hi, n = self.args
         grid = [float(v) for v in np.linspace(lo, hi, int(n))]
         # Python's pow of a whole exponent gives the decimal power exactly (1e-05, not 9.99...e-06)
-        return [10.0**v for v in grid] if self.kind == "logspace" else grid
+        return [self._with_unit(10.0**v if self.kind == "logspace" else v) for v in grid]
 
-    def draw(self, rng: random.Random) -> float:
+    def draw(self, rng: random.Random) -> Number | str:
         """One random value of a uniform or loguniform axis."""
         lo, hi = self.args
         if self.kind == "uniform":
-            return rng.uniform(lo, hi)
-        return math.exp(rng.uniform(math.log(lo), math.log(hi)))
+            return self._with_unit(rng.uniform(lo, hi))
+        return self._with_unit(math.exp(rng.uniform(math.log(lo), math.log(hi))))
 
 
 def parse_vary(text: str) -> Axis:
@@ -109,10 +116,12 @@ def parse_vary(text: str) -> Axis:
     if not eq or not dot or not unit or not var or not spec.strip():
         raise StudyError(f"{where}: expected unit.var=SPEC, e.g. torque.Q=1e-6,1e-3,1")
     name, spec = name.strip(), spec.strip()
+    spec, _, unit = spec.partition(" ")
+    unit = unit.strip()
     kind, colon, rest = spec.partition(":")
     if not colon:
         values = tuple(_number(v, where) for v in spec.split(","))
-        return Axis(name, "list", values, text)
+        return Axis(name, "list", values, text, unit)
     if kind not in SPEC_KINDS[1:]:
         raise StudyError(
             f"{where}: unknown SPEC kind {kind!r} (kinds: a list a,b,c, {', '.join(SPEC_KINDS[1:])})"
@@ -126,7 +135,7 @@ def parse_vary(text: str) -> Axis:
             raise StudyError(f"{where}: {kind} needs finite lo < hi, got lo = {lo!r}, hi = {hi!r}")
         if kind == "loguniform" and lo <= 0:
             raise StudyError(f"{where}: loguniform needs 0 < lo < hi, got lo = {lo!r}")
-        return Axis(name, kind, (lo, hi), text)
+        return Axis(name, kind, (lo, hi), text, unit)
     if len(parts) != 3:
         raise StudyError(f"{where}: {kind} takes lo:hi:n, e.g. {kind}:-6:0:7")
     lo, hi = (float(_number(p, where)) for p in parts[:2])
@@ -135,7 +144,7 @@ def parse_vary(text: str) -> Axis:
         raise StudyError(f"{where}: the number of values n = {parts[2]!r} must be a whole number >= 1")
     if not (math.isfinite(lo) and math.isfinite(hi)):
         raise StudyError(f"{where}: {kind} needs finite ends, got {lo!r} and {hi!r}")
-    return Axis(name, kind, (lo, hi, n), text)
+    return Axis(name, kind, (lo, hi, n), text, unit)
 
 
 def plan(axes: Sequence[Axis], samples: int | None = None, seed: int = 0) -> list[Point]:
@@ -168,12 +177,12 @@ def plan(axes: Sequence[Axis], samples: int | None = None, seed: int = 0) -> lis
     return points
 
 
-def run_key(point: Mapping[str, Number]) -> str:
+def run_key(point: Mapping[str, Number | str]) -> str:
     """The text that identifies a run: its parameters, full precision, in their order."""
     return ";".join(f"{k}={v!r}" for k, v in point.items())
 
 
-def run_id(point: Mapping[str, Number]) -> str:
+def run_id(point: Mapping[str, Number | str]) -> str:
     """A short stable id of a run (the same parameters, the same id in every study)."""
     return hashlib.sha1(run_key(point).encode()).hexdigest()[:10]
 
@@ -248,7 +257,7 @@ def _reason(exc: BaseException) -> str:
 
 
 def run_one(
-    job: Job, point: Mapping[str, Number], files: Mapping[str, FmuFile] | None = None, interrupt=None
+    job: Job, point: Mapping[str, Number | str], files: Mapping[str, FmuFile] | None = None, interrupt=None
 ) -> Row:
     """One run of ``job`` at ``point``, as a row (never raises for a failing run: its status
     says why; a signal through ``interrupt`` does raise). ``files``: the FMUs as bytes, for
@@ -260,13 +269,14 @@ def run_one(
     summary = dict.fromkeys(SUMMARY[:-1], math.nan)
     try:
         units = {n: f.materialize() for n, f in files.items()} if files else job.units
+        values: dict[str, Any] = {**job.start_values, **point}  # a point's text ("30 deg") as api takes it
         result = simulate(
             units,
             list(job.connections),
             start_time=job.start,
             stop_time=job.stop,
             step_size=job.step,
-            start_values={**job.start_values, **point},
+            start_values=values,
             output=list(job.outputs),
             algorithm=job.algorithm,
             scheme=job.scheme,
@@ -292,10 +302,10 @@ def _flatten(parameters: Mapping[str, Mapping[str, Number]]) -> dict[str, Number
     return {f"{unit}.{k}": v for unit, table in parameters.items() for k, v in table.items()}
 
 
-def _as_declared(values: Mapping[str, Number], variables: Mapping[str, Mapping]) -> dict[str, Number]:
+def _as_declared(values: Mapping[str, Any], variables: Mapping[str, Mapping]) -> dict[str, Any]:
     """``values`` as their parameters are declared: a Real's as a float (``--set torque.d=2``
     is 2.0), an Integer's whole float as an int (linspace:1:2:2 gives 1 and 2)."""
-    out: dict[str, Number] = {}
+    out = {}
     for k, v in values.items():
         kind = variables[k.partition(".")[0]][k.partition(".")[2]].type
         whole = isinstance(v, float) and v.is_integer()
@@ -314,12 +324,17 @@ class Study:
     job: Job
     identity: dict[str, object]  # what makes the study's runs comparable (see Record)
     variables: dict[str, dict] = field(repr=False, default_factory=dict)  # unit -> name -> fmpy variable
+    displays: dict[str, dict] = field(repr=False, default_factory=dict)  # unit -> declared -> display units
 
     def check(self, points: Sequence[Point]) -> list[Point]:
-        """``points`` with a Real parameter's values as floats (``1`` and ``1.0`` are one
-        run); refuses, before anything runs, a varied name that is no parameter of the units
-        or a value of the wrong type. A value out of a parameter's range is the run's failure
-        (the unit says why)."""
+        """``points`` in the parameters' declared units, a Real's values as floats (``1`` and
+        ``1.0`` are one run; "30 deg" is 0.5235987755982988); refuses, before anything runs,
+        a varied name that is no parameter of the units, a unit it does not accept or a value
+        of the wrong type. A value out of a parameter's range is the run's failure (the unit
+        says why)."""
+        from .quantities import to_declared
+
+        points = [dict(p) for p in points]
         for name in points[0] if points else ():
             unit, _, var = name.partition(".")
             if unit not in self.variables:
@@ -331,6 +346,14 @@ class Study:
                 raise StudyError(f"--vary {name}: {name} is an {v.causality}, not a parameter")
             for p in points:
                 value = p[name]
+                if isinstance(value, str):
+                    if v.type != "Real":
+                        raise StudyError(f"--vary {name}: {value!r}: a unit applies to a Real parameter only")
+                    accepts = self.displays[unit].get(v.unit or "", {})
+                    try:
+                        value = p[name] = to_declared(f"--vary {name}", value, v.unit or "", accepts)
+                    except ValueError as exc:
+                        raise StudyError(str(exc)) from None
                 if v.type == "Integer" and not float(value).is_integer():
                     raise StudyError(f"--vary {name}: {value!r} is not a whole number ({name} is an Integer)")
                 if v.type == "Real" and not math.isfinite(value):
@@ -354,7 +377,6 @@ class Study:
         """Read a TOML scenario (or .ssp), apply ``stop_time``/``step_size`` [s], the
         command line's ``sets`` ("unit.var=value") and ``start_values`` ({"torque.Q": 1.0}),
         build the units if needed and check it all, once, on this machine."""
-        from fmpy import read_model_description
 
         from . import scenario as scn
         from .api import open_scenario, prepare_scenario, split_start_values
@@ -385,10 +407,7 @@ class Study:
                 wanted += [f"{torque}.{v}" for v in ("MX", "MY", "MZ")]
             sc.outputs = list(dict.fromkeys([*sc.outputs, *wanted]))
             scn.validate(sc)
-            variables = {
-                n: {v.name: v for v in read_model_description(str(p)).modelVariables}
-                for n, p in sc.units.items()
-            }
+            variables, displays = scn._descriptions(sc.units)
             try:
                 engine = choose_engine(engine, sc.units)
             except ValueError as exc:
@@ -419,7 +438,7 @@ class Study:
                 "scheme": sc.scheme,
                 "engine": engine,
             }
-            return cls(job, identity, variables)
+            return cls(job, identity, variables, displays)
         finally:
             if sc.resources is not None:
                 sc.resources.cleanup()  # type: ignore[attr-defined]
@@ -725,7 +744,7 @@ def plot_study(rows: Sequence[Row], varied: Sequence[str], path: str | Path, tit
             ax.set_yscale("log")
         ax.set_xlabel(x_name)
         ax.set_title(label, fontsize=10)
-        ax.grid(alpha=0.3, which="both")
+        ax.grid(alpha=0.3)
         if few:
             ax.legend(fontsize=8)
     failed = len(rows) - len(ok)

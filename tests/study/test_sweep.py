@@ -141,3 +141,19 @@ def test_cli_serial_without_dask(fmu_dir, tmp_path):
     assert refused.stderr.strip().count("\n") == 0 and "Traceback" not in refused.stderr
     assert "--workers 2 needs Dask" in refused.stderr
     assert not (tmp_path / "t.csv").exists()
+
+
+def test_a_unit_after_the_spec_is_converted_before_the_runs(fmu_dir):
+    study = Study.from_scenario(SCENARIO, stop_time=STOP, step_size=STEP, build_dir=fmu_dir)
+    axis = parse_vary("torque.inc=linspace:0:90:3 deg")
+    assert axis.unit == "deg" and axis.values() == ["0.0 deg", "45.0 deg", "90.0 deg"]
+    points = study.check(plan([axis, parse_vary("torque.a=7000,7500 km")]))
+    assert [p["torque.inc"] for p in points[::2]] == [0.0, math.pi / 4, math.pi / 2]  # rad
+    assert [p["torque.a"] for p in points[:2]] == [7.0e6, 7.5e6]  # m
+    with pytest.raises(
+        StudyError,
+        match=r"--vary torque.inc = '1 km': 'km' is not a unit of this variable \(declared in rad; units: ",
+    ):
+        study.check(plan([parse_vary("torque.inc=1 km")]))
+    with pytest.raises(StudyError, match="a unit applies to a Real parameter only"):
+        study.check(plan([parse_vary("torque.torque_model=1 deg")]))
