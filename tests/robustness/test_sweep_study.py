@@ -15,7 +15,7 @@ import time
 from pathlib import Path
 
 import pytest
-from lorentz_fmu.study import Study, StudyError, parse_vary, plan, read_csv
+from lorentz_fmu.study import FmuFile, Study, StudyError, parse_vary, plan, read_csv
 
 SCENARIO = Path(__file__).resolve().parents[2] / "examples" / "reference_spinner.toml"
 STOP, STEP = 5.0, 0.5  # s: the studies here test bookkeeping, not physics
@@ -262,3 +262,23 @@ def test_sigterm_stops_a_dask_study_and_it_resumes(fmu_dir, tmp_path):
     assert r.returncode == 0, r.stderr
     assert "8 runs (8 ok, 0 failed)" in r.stdout
     assert len(_rows(out)) == 8
+
+
+class _DyingFmu(FmuFile):
+    """An FMU whose worker process dies as it writes it: a crash no Python code survives."""
+
+    def materialize(self):
+        os._exit(70)
+
+
+@pytest.mark.slow
+def test_a_worker_that_dies_is_a_failed_row(study, tmp_path, monkeypatch):
+    pytest.importorskip("dask.distributed")
+    import dask
+
+    files = {n: _DyingFmu(f.name, f.sha256, f.data) for n, f in study.fmu_files().items()}
+    monkeypatch.setattr(study, "fmu_files", lambda: files)
+    with dask.config.set({"distributed.scheduler.allowed-failures": 0}):  # no retries: one death
+        rows = study.run(plan([parse_vary("torque.Q=1")]), tmp_path / "s.csv", workers=1, executor="dask")
+    assert rows[0]["status"].startswith("failed: KilledWorker"), rows[0]["status"]
+    assert _rows(tmp_path / "s.csv")[0]["status"].startswith("failed: KilledWorker")
