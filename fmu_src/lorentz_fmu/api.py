@@ -52,6 +52,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SignalLatch",
+    "apply_start_values",
     "coupling",
     "open_scenario",
     "output_every",
@@ -226,6 +227,18 @@ def simulate_scenario(
     )
 
 
+def apply_start_values(sc: Scenario, start_values: StartValues | None) -> Scenario:
+    """The scenario with ``start_values`` (``{"torque.Q": 1.0}``) over its file's parameters;
+    :class:`ScenarioError` naming a key that is not ``instance.variable`` of its units."""
+    try:
+        values = split_start_values(start_values, list(sc.units))
+    except ValueError as exc:
+        raise ScenarioError(str(exc)) from None
+    for name, table in values.items():
+        sc.parameters.setdefault(name, {}).update(table)
+    return sc
+
+
 def run_scenario(
     path: str | Path,
     *,
@@ -249,12 +262,7 @@ def run_scenario(
     sc = open_scenario(path, build_dir=build_dir)
     try:
         apply_overrides(sc, stop_time, step_size)
-        try:
-            values = split_start_values(start_values, list(sc.units))
-        except ValueError as exc:
-            raise ScenarioError(str(exc)) from None
-        for name, table in values.items():
-            sc.parameters.setdefault(name, {}).update(table)
+        apply_start_values(sc, start_values)
         if output is not None:
             sc.outputs = list(output)
         elif not sc.outputs:

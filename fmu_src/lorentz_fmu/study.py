@@ -379,7 +379,7 @@ class Study:
         build the units if needed and check it all, once, on this machine."""
 
         from . import scenario as scn
-        from .api import open_scenario, prepare_scenario, split_start_values
+        from .api import apply_start_values, open_scenario, prepare_scenario
         from .cosim.engines.native import choose_engine
         from .derived import source_columns
 
@@ -387,12 +387,7 @@ class Study:
         try:
             scn.apply_overrides(sc, stop_time, step_size, list(sets))
             sc.scheme = scheme or sc.scheme
-            try:
-                extra = split_start_values(start_values, list(sc.units))
-            except ValueError as exc:
-                raise StudyError(str(exc)) from None
-            for unit, table in extra.items():
-                sc.parameters.setdefault(unit, {}).update(table)
+            apply_start_values(sc, start_values)
             prepare_scenario(sc, build_dir=build_dir, native=native)
             kinds = {n: Path(p).stem for n, p in sc.units.items()}
             attitude = next((n for n, k in kinds.items() if k in ATTITUDE_MODELS), None)
