@@ -256,6 +256,7 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
         native=args.native,
         engine=args.engine,
         scheme=args.scheme,
+        output_interval=args.output_interval,
         build_dir=args.build_dir,
     )
     _STOPS.check()
@@ -449,6 +450,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--set", action="append", default=[], metavar="UNIT.NAME=VALUE", help="a fixed parameter (repeatable)"
     )
     p_sw.add_argument("--scheme", choices=["auto", "hold", "extrapolate", "predictor-corrector"])
+    p_sw.add_argument(
+        "--output-interval",
+        metavar="INTERVAL",
+        help="rows each run keeps for its summary, e.g. '10 min' or '100 steps' (default: every step; "
+        "the peak torque is then the largest of those rows)",
+    )
     p_sw.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
     p_sw.add_argument("--native", action="store_true", help="run the native C build of the units")
     p_sw.add_argument("--engine", choices=["python", "native", "auto"], default="auto")

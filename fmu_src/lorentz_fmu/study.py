@@ -229,6 +229,7 @@ class Job:
     engine: str
     attitude: str
     torque: str | None
+    output_every: int = 1  # communication steps per recorded row (the last step always recorded)
 
 
 def summarize(result: np.ndarray, attitude: str, torque: str | None) -> dict[str, float]:
@@ -282,6 +283,7 @@ def run_one(
             scheme=job.scheme,
             engine=job.engine,
             interrupt=interrupt,
+            output_interval=f"{job.output_every} steps",
         )
         summary = summarize(result, job.attitude, job.torque)
         status = "ok"
@@ -372,11 +374,16 @@ class Study:
         native: bool = False,
         engine: str = "python",
         scheme: str | None = None,
+        output_interval: str | None = None,
         build_dir: str | Path = "build",
     ) -> Study:
         """Read a TOML scenario (or .ssp), apply ``stop_time``/``step_size`` [s], the
         command line's ``sets`` ("unit.var=value") and ``start_values`` ({"torque.Q": 1.0}),
-        build the units if needed and check it all, once, on this machine."""
+        build the units if needed and check it all, once, on this machine.
+        ``output_interval`` ("10 min", "100 steps"; default the file's, else every step):
+        the rows each run records, from which its summary is made (the final drift and spin
+        rate are exact, the last step is always recorded; the peak torque is the largest
+        recorded one)."""
 
         from . import scenario as scn
         from .api import apply_start_values, open_scenario, prepare_scenario
@@ -385,7 +392,7 @@ class Study:
 
         sc = open_scenario(path, build_dir=build_dir)
         try:
-            scn.apply_overrides(sc, stop_time, step_size, list(sets))
+            scn.apply_overrides(sc, stop_time, step_size, list(sets), output_interval)
             sc.scheme = scheme or sc.scheme
             apply_start_values(sc, start_values)
             prepare_scenario(sc, build_dir=build_dir, native=native)
@@ -421,6 +428,7 @@ class Study:
                 engine=engine,
                 attitude=attitude,
                 torque=torque,
+                output_every=sc.output_every(),
             )
             identity = {
                 "scenario": str(Path(path).resolve()),
@@ -432,6 +440,7 @@ class Study:
                 "algorithm": sc.algorithm,
                 "scheme": sc.scheme,
                 "engine": engine,
+                "output_every": job.output_every,
             }
             return cls(job, identity, variables, displays)
         finally:

@@ -157,3 +157,16 @@ def test_a_unit_after_the_spec_is_converted_before_the_runs(fmu_dir):
         study.check(plan([parse_vary("torque.inc=1 km")]))
     with pytest.raises(StudyError, match="a unit applies to a Real parameter only"):
         study.check(plan([parse_vary("torque.torque_model=1 deg")]))
+
+
+def test_an_output_interval_keeps_the_final_state_and_bounds_the_peak(fmu_dir):
+    points = plan([parse_vary("torque.Q=1e-2,1")])
+    every = Study.from_scenario(SCENARIO, stop_time=STOP, step_size=STEP, build_dir=fmu_dir)
+    sparse = Study.from_scenario(
+        SCENARIO, stop_time=STOP, step_size=STEP, output_interval="3 steps", build_dir=fmu_dir
+    )
+    assert sparse.job.output_every == 3 and sparse.identity["output_every"] == 3
+    for a, b in zip(every.run(points, executor="serial"), sparse.run(points, executor="serial"), strict=True):
+        # 40 steps, a row every 3 and the last: the final state is the same step's, bit for bit
+        assert a["drift_deg"] == b["drift_deg"] and a["spin_rate_change_rad_s"] == b["spin_rate_change_rad_s"]
+        assert 0 < b["peak_torque_Nm"] <= a["peak_torque_Nm"]  # the largest of fewer rows
