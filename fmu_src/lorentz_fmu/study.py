@@ -1,10 +1,10 @@
 """Parameter studies: plan runs of a scenario over some of its parameters, run each one
 (serially, or one Dask task each), and summarize every run into one row of a table.
 
-    from lorentz_fmu.study import Study, parse_vary
+    from lorentz_fmu.study import Study, parse_vary, plan
     study = Study.from_scenario("examples/reference_spinner.toml", stop_time=600.0, step_size=0.5)
     points = plan([parse_vary("torque.Q=logspace:-6:0:7"), parse_vary("torque.torque_model=1,2")])
-    rows = study.run(points, out="study.csv", workers=2)
+    rows = study.run(points, out="study.csv", workers=2)   # in a script: under `if __name__ == "__main__":`
 
 A SPEC (``--vary unit.var=SPEC``) is one of:
 
