@@ -1,5 +1,7 @@
 """Scenario files (TOML): the units as named instances, their parameters, the coupling,
-the communication step, the stop time and the recorded outputs.
+the communication step, the stop time, the recorded outputs (FMU outputs and the derived
+spin-axis columns of :mod:`lorentz_fmu.derived`) and the output interval. A Real parameter
+may be a number with a unit (``inc = "25 deg"``, :mod:`lorentz_fmu.quantities`).
 
 Everything is checked against the units' modelDescriptions before anything runs; a
 problem raises :class:`ScenarioError` with one message that says what and where.
@@ -57,7 +59,7 @@ class Scenario:
     """A coupled run, ready for :func:`lorentz_fmu.cosim.simulate`."""
 
     units: dict[str, Path]  # instance -> FMU file, in Gauss-Seidel order
-    parameters: dict[str, dict[str, float | int]]
+    parameters: dict[str, dict[str, float | int | str]]  # text: a number with a unit, for validate
     connections: list[Connection]
     start: float = 0.0
     stop: float = 10.0
@@ -367,7 +369,7 @@ def validate(sc: Scenario) -> None:
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be an integer")
             if v.type == "Real" and (isinstance(value, bool) or not isinstance(value, (int, float))):
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be a number")
-            if v.type == "Real" and not math.isfinite(value):
+            if v.type == "Real" and not math.isfinite(float(value)):
                 raise ScenarioError(f"{where}{unit}.{name} = {value!r} must be finite")
     for c in sc.connections:
         lookup(c.source, "connection source")
