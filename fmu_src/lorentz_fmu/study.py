@@ -300,7 +300,7 @@ def run_one(
     }
 
 
-def _flatten(parameters: Mapping[str, Mapping[str, Number]]) -> dict[str, Number]:
+def _flatten(parameters: Mapping[str, Mapping[str, Any]]) -> dict[str, Any]:
     return {f"{unit}.{k}": v for unit, table in parameters.items() for k, v in table.items()}
 
 
