@@ -422,7 +422,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         "sweep",
         help="run a scenario over many parameter values (one Dask task per run), one CSV row per run",
         description="SPEC: a list v1,v2,... | linspace:lo:hi:n | logspace:a:b:n (10**a..10**b) | "
-        "uniform:lo:hi | loguniform:lo:hi (random, with --samples). Several --vary make a grid.",
+        "uniform:lo:hi | loguniform:lo:hi (random, with --samples), optionally followed by a space and a "
+        "unit ('linspace:0:90:7 deg'). Several --vary make a grid. See docs/studies.md.",
     )
     p_sw.add_argument("scenario", help="scenario: a TOML file or an .ssp package")
     p_sw.add_argument(
@@ -453,8 +454,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     p_sw.add_argument(
         "--output-interval",
         metavar="INTERVAL",
-        help="rows each run keeps for its summary, e.g. '10 min' or '100 steps' (default: every step; "
-        "the peak torque is then the largest of those rows)",
+        help="rows each run keeps for its summary, e.g. '10 min' or '100 steps' (default every step; "
+        "with an interval the peak torque is the largest of the kept rows)",
     )
     p_sw.add_argument("--build-dir", default="build", help="where the units are (built if missing)")
     p_sw.add_argument("--native", action="store_true", help="run the native C build of the units")
