@@ -1,14 +1,16 @@
-"""Build the native (C) FMUs: LorentzTorque, RigidBodyAttitude and ChargedSpacecraft.
+"""Build the native (C) FMUs: LorentzTorque, RigidBodyAttitude, ChargedSpacecraft and
+EnvironmentTorques.
 
 No Python inside them: each FMU holds ``binaries/linux64/<modelIdentifier>.so``, compiled
 here with the system C compiler from the C sources in ``native/`` (shipped with the
 package), and those sources under ``sources/`` with a ``<SourceFiles>`` list, so that an
 importer on another platform can compile them. The modelDescription is generated from the
 same variable tables as the pythonfmu build (``fmi/lorentz_torque.py``,
-``fmi/rigid_body_attitude.py``) and completed by the same code (``fmi/model_description.py``),
+``fmi/rigid_body_attitude.py``, ``fmi/environment_torques.py``) and completed by the same code (``fmi/model_description.py``),
 so names, value references, causality, variability, units, start values, ranges and
 dependencies are those of the Python units. The C side gets the tables as generated
-headers (``vars_<model>.h``), the DOP853 tableau as ``dop853_tableau.h``.
+headers (``vars_<model>.h``), the DOP853 tableau as ``dop853_tableau.h``, the density bands
+of the exponential atmosphere as ``atmosphere_table.h``.
 
     python -m lorentz_fmu.native_build [--out DIR]
 
@@ -32,12 +34,13 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from . import __version__
+from .fmi import environment_torques as et
 from .fmi import lorentz_torque as lt
 from .fmi import model_description
 from .fmi import rigid_body_attitude as rba
 from .fmi.variables import Var, range_text
 from .physics import dop853_coefficients as coef
-from .physics import epoch, igrf
+from .physics import atmosphere, epoch, igrf
 from .physics import reference as ref
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -95,6 +98,13 @@ class NativeUnit:
     description: str
     default_experiment: dict[str, float]
     source: str  # the unit's C file
+    extra_sources: tuple[str, ...] = ()  # C files of its own beside the common ones
+    extra_headers: tuple[str, ...] = ()
+
+    @property
+    def sources(self) -> tuple[str, ...]:
+        """The C files compiled into its library."""
+        return (*COMMON_SOURCES, self.source, *self.extra_sources)
 
 
 UNITS: tuple[NativeUnit, ...] = (
@@ -116,6 +126,16 @@ UNITS: tuple[NativeUnit, ...] = (
         CS_DESCRIPTION,
         {"startTime": 0.0, "stopTime": ref.PERIOD, "stepSize": 10.0},
         "charged_spacecraft.c",
+    ),
+    NativeUnit(
+        "EnvironmentTorques",
+        "ET",
+        et.VARIABLES,
+        et.DESCRIPTION,
+        et.DEFAULT_EXPERIMENT,
+        "environment.c",
+        ("environment_physics.c",),
+        ("environment_physics.h",),
     ),
 )
 # No-op units with the real units' variables: the floor of the cost through a master
@@ -327,7 +347,7 @@ def _skeleton(unit: NativeUnit, guid_text: str) -> str:
         },
     )
     files = ET.SubElement(cs, "SourceFiles")
-    for name in (*COMMON_SOURCES, unit.source):
+    for name in unit.sources:
         ET.SubElement(files, "File", name=name)
     cats = ET.SubElement(root, "LogCategories")
     for status in ("Warning", "Discard", "Error", "Fatal"):
@@ -389,7 +409,7 @@ def find_compiler() -> str:
 
 def _stage_sources(unit: NativeUnit, dest: Path, guid_text: str) -> list[str]:
     dest.mkdir(parents=True, exist_ok=True)
-    names = [*COMMON_SOURCES, unit.source, *COMMON_HEADERS]
+    names = [*unit.sources, *COMMON_HEADERS, *unit.extra_headers]
     for name in names:
         shutil.copy2(NATIVE_DIR / name, dest / name)
     for name, text in _generated_tables().items():
@@ -412,7 +432,7 @@ def compile_unit(sources: Path, unit: NativeUnit, out_so: Path, cc: str | None =
     cc = cc or find_compiler()
     out_so.parent.mkdir(parents=True, exist_ok=True)
     cmd = [cc, *CFLAGS, f"-I{sources}", "-o", str(out_so)]
-    cmd += [str(sources / n) for n in (*COMMON_SOURCES, unit.source)] + ["-lm"]
+    cmd += [str(sources / n) for n in unit.sources] + ["-lm"]
     proc = subprocess.run(cmd, capture_output=True, text=True)
     if proc.returncode != 0:
         raise NativeBuildError(f"compiling {unit.model_identifier} failed ({' '.join(cmd)}):\n{proc.stderr}")

@@ -15,7 +15,9 @@
 #include "vars_LorentzTorque.h"
 #include "vars_RigidBodyAttitude.h"
 
-static const char *const KIND_NAMES[] = {"?", "LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft", "no-op"};
+static const char *const KIND_NAMES[] = {"?",     "LorentzTorque",     "RigidBodyAttitude", "ChargedSpacecraft",
+                                         "no-op", "EnvironmentTorques"};
+#define N_KINDS ((uint32_t)(sizeof KIND_NAMES / sizeof *KIND_NAMES))
 
 static const char *mode_name(fmu_mode_t m)
 {
@@ -72,7 +74,7 @@ int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int i
     return 1;
 }
 
-static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
+int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
 {
     int errors = 0;
     for (int k = base; k < base + n; ++k) {
@@ -122,9 +124,15 @@ static int sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int sky)
 
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky)
 {
-    int errors = check_table_range(c, vars, s, base, LT_N_FIRST) + check_table_range(c, vars, s, sky, SKY_N);
-    double a = s->r[base + LT_a], e = s->r[base + LT_e];
-    if (!errors && a * (1.0 - e) < R_EARTH) {
+    int errors = fmu_check_table_range(c, vars, s, base, LT_N_FIRST) + fmu_check_table_range(c, vars, s, sky, SKY_N);
+    return errors ? errors : orbit_sky_parameter_errors(c, s, base + LT_a, base + LT_e, sky);
+}
+
+int orbit_sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int a_vr, int e_vr, int sky)
+{
+    int errors = 0;
+    double a = s->r[a_vr], e = s->r[e_vr];
+    if (a * (1.0 - e) < R_EARTH) {
         char ra[PY_REPR_SIZE], re[PY_REPR_SIZE];
         fmu_log(c, fmi2Error,
                 "parameters a = %s m and e = %s put the perigee a(1 - e) = %.1f m below the Earth's equatorial "
@@ -138,7 +146,7 @@ int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_s
 
 int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base)
 {
-    int errors = check_table_range(c, vars, s, base, RBA_N_PARAMETERS);
+    int errors = fmu_check_table_range(c, vars, s, base, RBA_N_PARAMETERS);
     const double *I = &s->r[base + RBA_Ix];
     static const char *const names[3] = {"Ix", "Iy", "Iz"};
     if (!errors) {
@@ -631,7 +639,7 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     }
     if (s->kind != UNIT->kind) {
         fmu_log(c, fmi2Error, "%s: the state belongs to a %s unit, not to %s; nothing was applied", fn,
-                s->kind < 5 ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
+                s->kind < N_KINDS ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
         return 0;
     }
     if (s->version != FMU_STATE_VERSION || s->size != sizeof *s) {

@@ -17,7 +17,13 @@
 enum { FMU_REAL = 0, FMU_INTEGER = 1 };
 enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
 /* Unit kinds, tagged into every FMU state. */
-enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACECRAFT = 3, KIND_NOOP = 4 };
+enum {
+    KIND_LORENTZ_TORQUE = 1,
+    KIND_RIGID_BODY_ATTITUDE = 2,
+    KIND_CHARGED_SPACECRAFT = 3,
+    KIND_NOOP = 4,
+    KIND_ENVIRONMENT_TORQUES = 5
+};
 
 /* One variable of a unit's table (generated from the Python tables by native_build.py). */
 typedef struct {
@@ -108,6 +114,11 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
     ;
 /* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
+/* check_range() of each of the n variables from value reference base on, logged; the count. */
+int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n);
+/* After valid ranges: the perigee a(1 - e) (a, e at a_vr, e_vr) above the Earth and the sky
+ * parameters jd0, field_model, nmax, orbit_model (from sky on) consistent; logged, the count. */
+int orbit_sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int a_vr, int e_vr, int sky);
 /* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base;
  * the torque unit's jd0, field_model, nmax, orbit_model (appended to its table) at sky. */
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky);
