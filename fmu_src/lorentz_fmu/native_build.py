@@ -6,9 +6,9 @@ here with the system C compiler from the C sources in ``native/`` (shipped with 
 package), and those sources under ``sources/`` with a ``<SourceFiles>`` list, so that an
 importer on another platform can compile them. The modelDescription is generated from the
 same variable tables as the pythonfmu build (``fmi/lorentz_torque.py``,
-``fmi/rigid_body_attitude.py``, ``fmi/environment_torques.py``) and completed by the same code (``fmi/model_description.py``),
-so names, value references, causality, variability, units, start values, ranges and
-dependencies are those of the Python units. The C side gets the tables as generated
+``fmi/rigid_body_attitude.py``, ``fmi/environment_torques.py``) and completed by the same code
+(``fmi/model_description.py``), so names, value references, causality, variability, units,
+start values, ranges and dependencies are those of the Python units. The C side gets the tables as generated
 headers (``vars_<model>.h``), the DOP853 tableau as ``dop853_tableau.h``, the density bands
 of the exponential atmosphere as ``atmosphere_table.h``.
 
@@ -39,8 +39,8 @@ from .fmi import lorentz_torque as lt
 from .fmi import model_description
 from .fmi import rigid_body_attitude as rba
 from .fmi.variables import Var, range_text
-from .physics import dop853_coefficients as coef
 from .physics import atmosphere, epoch, igrf
+from .physics import dop853_coefficients as coef
 from .physics import reference as ref
 
 PACKAGE_DIR = Path(__file__).resolve().parent
@@ -485,7 +485,8 @@ def build_unit(unit: NativeUnit, out_dir: Path | str = DEFAULT_OUT, digest: str 
 
 def build_native(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
     """Build LorentzTorque.fmu, RigidBodyAttitude.fmu, ChargedSpacecraft.fmu and
-    EnvironmentTorques.fmu (native) into out_dir; returns their paths. Raises :class:`NativeBuildError` without a C compiler."""
+    EnvironmentTorques.fmu (native) into out_dir; returns their paths. Raises
+    :class:`NativeBuildError` without a C compiler."""
     find_compiler()  # fail before anything is written
     digest = source_digest()
     return [build_unit(u, out_dir, digest) for u in UNITS]
