@@ -31,3 +31,14 @@ def native_attitude(native_dir) -> Path:
 @pytest.fixture(scope="session")
 def native_spacecraft(native_dir) -> Path:
     return native_dir / "ChargedSpacecraft.fmu"
+
+
+@pytest.fixture(scope="session")
+def native_environment(native_dir) -> Path:
+    return native_dir / "EnvironmentTorques.fmu"
+
+
+@pytest.fixture(scope="session")
+def environment_fmu(fmu_dir) -> Path:
+    """The pythonfmu EnvironmentTorques (the reference implementation of the native one)."""
+    return fmu_dir / "EnvironmentTorques.fmu"

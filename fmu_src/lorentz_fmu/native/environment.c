@@ -79,8 +79,10 @@ static void update_params(fmu_t *c)
 }
 
 /* The attitude-free outputs at the unit's time into orbit_out (rho, the Sun, illumination) and
- * the environment; 0 with the reason into why if they cannot be had. */
-static int environment_now(fmu_t *c, environment_t *env, double orbit_out[N_ORBIT_OUT], char *why, size_t n)
+ * the environment; 0 with the reason into why if there is no field at that date. *bad: 1 (and
+ * the reason into bad_why) if one of orbit_out is not finite. */
+static int environment_now(fmu_t *c, environment_t *env, double orbit_out[N_ORBIT_OUT], char *why, size_t n,
+                           int *bad, char *bad_why)
 {
     double t = c->s.t;
     if (!torque_date_ok(&c->tp, t, why, n)) return 0; /* IGRF-14 has no field then */
@@ -101,11 +103,10 @@ static int environment_now(fmu_t *c, environment_t *env, double orbit_out[N_ORBI
             strcat(names, ET_VARIABLES[ET_rho + k].name);
         }
     }
-    if (names[0]) {
-        snprintf(why, n, "the parameters give a non-finite %s at t = %s s (check a, mu: they are too large for "
-                 "double precision)", names, py_repr(t, rt));
-        return 0;
-    }
+    *bad = names[0] != '\0';
+    if (*bad)
+        snprintf(bad_why, n, "the parameters give a non-finite %s at t = %s s (check a, mu: they are too large "
+                 "for double precision)", names, py_repr(t, rt));
     return 1;
 }
 
@@ -141,14 +142,18 @@ static void refresh(fmu_t *c)
     if (!c->dirty) return;
     c->dirty = 0;
     if (!c->params_valid) return;
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE];
+    char why[sizeof c->input_error], bad_why[sizeof c->input_error], rt[PY_REPR_SIZE];
     environment_t env;
     double orbit_out[N_ORBIT_OUT];
-    if (!environment_now(c, &env, orbit_out, why, sizeof why)) {
+    int bad;
+    if (!environment_now(c, &env, orbit_out, why, sizeof why, &bad, bad_why)) {
         reject(c, why);
         return;
     }
-    for (int k = 0; k < N_ORBIT_OUT; ++k) s->r[ET_rho + k] = orbit_out[k];
+    /* the Python unit's order: these outputs, the inputs, the torques; a non-finite value is
+     * never an output (the last valid one stays) */
+    for (int k = 0; k < N_ORBIT_OUT; ++k)
+        if (isfinite(orbit_out[k])) s->r[ET_rho + k] = orbit_out[k];
     if (input_problem(s, why, sizeof why)) {
         reject(c, why);
         return;
@@ -174,6 +179,10 @@ static void refresh(fmu_t *c)
             return;
         }
     }
+    if (bad) { /* the torques are finite, but not rho, the Sun or the shadow */
+        reject(c, bad_why);
+        return;
+    }
     c->input_error[0] = '\0';
     for (int k = 0; k < N_ATTITUDE_OUT; ++k) s->r[ET_MggX + k] = values[k];
 }
@@ -182,13 +191,14 @@ static int check_experiment(fmu_t *c)
 {
     /* the dates of the start and stop time under IGRF, then the outputs that need no input */
     if (torque_experiment_errors(c, ET_jd0)) return 1;
-    c->params_changed = 1;
-    update_params(c);
+    c->dirty = c->params_changed = 1;
+    refresh(c); /* as the Python unit evaluates here: its warnings come first */
     environment_t env;
     double orbit_out[N_ORBIT_OUT];
-    char why[sizeof c->input_error];
-    if (!environment_now(c, &env, orbit_out, why, sizeof why)) {
-        fmu_log(c, fmi2Error, "%s", why);
+    char why[sizeof c->input_error], bad_why[sizeof c->input_error];
+    int bad = 0;
+    if (environment_now(c, &env, orbit_out, why, sizeof why, &bad, bad_why) && bad) {
+        fmu_log(c, fmi2Error, "%s", bad_why);
         return 1;
     }
     return 0;
