@@ -19,6 +19,12 @@ HOST_CASES = {
         ["q1", "q2", "q3", "q4", "wx", "wy", "wz", "HX", "T_rot"],
         0.1,
     ),
+    # 100 steps of 60 s: an orbit, through the Earth's shadow
+    "EnvironmentTorques": (
+        {"q1": 0.1, "q2": -0.2, "q3": 0.3, "q4": math.sqrt(0.86), "wx": 0.1, "wz": 3.0},
+        ["MggX", "MmagY", "MeddyZ", "MaeroX", "MsrpY", "MX", "Mz", "rho", "sunX", "illumination"],
+        60.0,
+    ),
 }
 
 
