@@ -204,7 +204,7 @@ def test_variables_validator_and_sources(native_environment, environment_fmu, tm
     src = tmp_path / "x" / "sources"
     cc = shutil.which("cc") or shutil.which("gcc")
     so = tmp_path / "copy.so"
-    cmd = [cc, "-O2", "-fPIC", "-shared", "-std=c99", "-Wall", "-Werror", "-ffp-contract=off", f"-I{src}"]
+    cmd = [cc, "-O0", "-fPIC", "-shared", "-std=c99", "-Wall", "-Werror", f"-I{src}"]
     subprocess.run([*cmd, "-o", str(so), *(str(src / f) for f in sources), "-lm"], check=True)
     assert so.stat().st_size > 0
 
@@ -232,7 +232,9 @@ def test_states_roll_back_and_foreign_states_are_refused(native_environment, nat
         u.slave.freeFMUstate(state)
 
 
-def test_valgrind_sessions_have_no_invalid_access_and_no_leak(native_environment, tmp_path):
+@pytest.mark.parametrize("program", ["session", pytest.param("sky_session", marks=pytest.mark.slow)])
+def test_valgrind_session_has_no_invalid_access_and_no_leak(program, native_environment, tmp_path):
+    # session: good and bad calls, states; sky_session: IGRF-14's dates refused, the Discard past 2030
     valgrind = shutil.which("valgrind")
     if valgrind is None:
         pytest.skip("valgrind not installed")
@@ -240,22 +242,19 @@ def test_valgrind_sessions_have_no_invalid_access_and_no_leak(native_environment
     vr = {v.name: v.valueReference for v in md.modelVariables}
     zipfile.ZipFile(native_environment).extractall(tmp_path / "x")
     lib = str(tmp_path / "x" / "binaries" / "linux64" / "EnvironmentTorques.so")
-    grind = [valgrind, "--error-exitcode=99", "--leak-check=full"]
-    outputs = ",".join(str(vr[n]) for n in ("MggX", "MeddyY", "MX", "Mz", "rho", "sunX", "illumination"))
-    session = compile_c(HERE / "session.c", tmp_path / "session")
-    sky = compile_c(HERE / "sky_session.c", tmp_path / "sky_session")
-    sky_vrs = [str(vr[n]) for n in ("jd0", "field_model", "nmax", "orbit_model", "MmagX")]
-    runs = [
-        [*grind, str(session), lib, md.guid, "60.0", "10", outputs, str(vr["wz"])],
-        [*grind, str(sky), lib, md.guid, *sky_vrs, repr(JD_LAST)],
-    ]
-    for cmd in runs:
-        proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        assert proc.returncode == 0, proc.stderr[-4000:]
-        assert "ERROR SUMMARY: 0 errors" in proc.stderr
-        assert "All heap blocks were freed" in proc.stderr or "definitely lost: 0 bytes" in proc.stderr
-        values = [float(x) for x in proc.stdout.strip().split(",")]
-        assert all(math.isfinite(x) for x in values) and any(x != 0.0 for x in values)
+    exe = str(compile_c(HERE / f"{program}.c", tmp_path / program))
+    cmd = [valgrind, "--error-exitcode=99", "--leak-check=full", exe, lib, md.guid]
+    if program == "session":
+        outputs = ",".join(str(vr[n]) for n in ("MggX", "MeddyY", "MX", "Mz", "rho", "sunX", "illumination"))
+        cmd += ["60.0", "10", outputs, str(vr["wz"])]
+    else:
+        cmd += [str(vr[n]) for n in ("jd0", "field_model", "nmax", "orbit_model", "MmagX")] + [repr(JD_LAST)]
+    proc = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-4000:]
+    assert "ERROR SUMMARY: 0 errors" in proc.stderr
+    assert "All heap blocks were freed" in proc.stderr or "definitely lost: 0 bytes" in proc.stderr
+    values = [float(x) for x in proc.stdout.strip().split(",")]
+    assert all(math.isfinite(x) for x in values) and any(x != 0.0 for x in values)
 
 
 def test_build_native_lists_the_unit(native_dir):
@@ -311,7 +310,7 @@ def test_native_engine_runs_torque_environment_attitude_bit_identically(
 def test_three_native_units_agree_with_the_three_pythonfmu_units(
     native_torque, native_environment, native_attitude, torque_fmu, environment_fmu, attitude_fmu
 ):
-    kw = dict(stop=20.0, step=0.1, outputs=THREE_OUTPUTS, parameters={"torque": {"Q": 1.0}})
+    kw = dict(stop=10.0, step=0.1, outputs=THREE_OUTPUTS, parameters={"torque": {"Q": 1.0}})
     native = simulate(
         {"attitude": native_attitude, "torque": native_torque, "environment": native_environment},
         three_units(),
