@@ -12,6 +12,8 @@ from .instance import FmuInstance
 
 STATE_OUTPUTS = STATE_NAMES
 FRAMES = {"equatorial": ("MX", "MY", "MZ"), "body": ("Mx", "My", "Mz")}
+ENVIRONMENT_OUTPUTS = ("MX", "MY", "MZ")  # EnvironmentTorques' sum of its torques, in N
+SECOND_PORT = ("MX2", "MY2", "MZ2")  # the attitude unit's second N-frame torque port
 
 
 @dataclass(frozen=True)
@@ -40,20 +42,38 @@ class Link:
 
 
 def coupling(
-    frame: str = "equatorial", torque: str = "torque", attitude: str = "attitude"
+    frame: str = "equatorial",
+    torque: str | None = "torque",
+    attitude: str = "attitude",
+    environment: str | None = None,
 ) -> list[Connection]:
-    """The connections of the LorentzTorque-RigidBodyAttitude pair.
+    """The connections of the LorentzTorque-RigidBodyAttitude pair, and optionally of an
+    EnvironmentTorques instance.
 
     The attitude's quaternion and body rates feed the torque instance; its torque goes back
     in N components (``frame="equatorial"``, rotated into B inside the attitude unit at every
     integrator stage) or in B components (``frame="body"``, held fixed in B over a step).
     For a spinner the N-frame torque varies far more slowly, so holding it over a
     communication step costs less accuracy (MODEL.md: about five times).
+
+    ``environment`` (an instance name) gets the attitude state too, and its total torque in N
+    (MX..MZ) goes to the attitude's second N-frame port MX2..MZ2, whatever ``frame`` is.
+    ``torque=None`` leaves the LorentzTorque instance out (the environment alone).
     """
     if frame not in FRAMES:
         raise ValueError(f"frame = {frame!r} is not one of {sorted(FRAMES)}")
-    links = [Connection(f"{attitude}.{v}", f"{torque}.{v}") for v in STATE_OUTPUTS]
-    links += [Connection(f"{torque}.{v}", f"{attitude}.{v}") for v in FRAMES[frame]]
+    if torque is None and environment is None:
+        raise ValueError("coupling() needs a torque or an environment instance (both are None)")
+    links: list[Connection] = []
+    if torque is not None:
+        links += [Connection(f"{attitude}.{v}", f"{torque}.{v}") for v in STATE_OUTPUTS]
+        links += [Connection(f"{torque}.{v}", f"{attitude}.{v}") for v in FRAMES[frame]]
+    if environment is not None:
+        links += [Connection(f"{attitude}.{v}", f"{environment}.{v}") for v in STATE_OUTPUTS]
+        links += [
+            Connection(f"{environment}.{v}", f"{attitude}.{p}")
+            for v, p in zip(ENVIRONMENT_OUTPUTS, SECOND_PORT, strict=True)
+        ]
     return links
 
 

@@ -3,7 +3,8 @@ CS slave, integrated inside doStep by DOP853 with error control.
 
 The step size carries over between communication steps and is part of the FMU state, so
 a master can roll back (fmi2SetFMUstate) and redo a step bit-identically. Inputs are held
-constant over a communication step; the N-frame torque is rotated into B at every stage.
+constant over a communication step (or ramped with their rate inputs d<input>dt); the
+N-frame torques (two ports, MX..MZ and MX2..MZ2, summed) are rotated into B at every stage.
 """
 
 import math
@@ -79,6 +80,14 @@ VARIABLES: list[Var] = [
     inp("dMZdt", "N.m/s", 0.0, "Rate of the N-frame torque input Z over the step"),
     # local, not output: a diagnostic of the integrator, not a result to connect or compare
     Var("n_steps", "local", "", "Accepted internal integrator steps so far", type="Integer"),
+    # Appended: a second N-frame torque port, so that two torque sources (e.g. LorentzTorque and
+    # EnvironmentTorques) connect without a summing unit; the body sees A(q)(M_N + M_N2).
+    inp("MX2", "N.m", 0.0, "Second external torque in N, X (added to MX, rotated into B at every stage)"),
+    inp("MY2", "N.m", 0.0, "Second external torque in N, Y"),
+    inp("MZ2", "N.m", 0.0, "Second external torque in N, Z"),
+    inp("dMX2dt", "N.m/s", 0.0, "Rate of the second N-frame torque input X over the step (0: held)"),
+    inp("dMY2dt", "N.m/s", 0.0, "Rate of the second N-frame torque input Y over the step"),
+    inp("dMZ2dt", "N.m/s", 0.0, "Rate of the second N-frame torque input Z over the step"),
 ]
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = tuple(v.name for v in VARIABLES if v.causality == "input")
@@ -170,8 +179,11 @@ class RigidBodyAttitude(GuardedSlave):
             return False
         if self._y is None:
             raise RuntimeError("no state: initialization did not end")  # the guard prevents it
-        torques = (_vec3(M[0:3]), _vec3(M[3:6]), _vec3(M[6:9]), _vec3(M[9:12]))
-        rhs = rigid_body_rhs(self._inertia(), *torques, current_time)
+        # Both N ports summed once per step (the native unit adds in the same order): with the
+        # second port at zero the sum is the first port's value, so one port runs as before.
+        M_N = (M[3] + M[12], M[4] + M[13], M[5] + M[14])
+        dM_N = (M[9] + M[15], M[10] + M[16], M[11] + M[17])
+        rhs = rigid_body_rhs(self._inertia(), _vec3(M[0:3]), M_N, _vec3(M[6:9]), dM_N, current_time)
         res = advance(
             rhs,
             current_time,
