@@ -1,11 +1,19 @@
-"""The coupled system as an SSP 1.0 package (System Structure and Parameterization,
-Modelica Association, 2019): ``ChargedSpacecraft.ssp``.
+"""The coupled systems as SSP 1.0 packages (System Structure and Parameterization, Modelica
+Association, 2019): ``ChargedSpacecraft.ssp`` (torque and attitude) and
+``ChargedSpacecraftEnvironment.ssp`` (torque, environment and attitude).
 
-Layout: ``SystemStructure.ssd`` at the root; both FMUs and one parameter set (.ssv) per
-component under ``resources/``, bound to its component (component-level ParameterBindings,
-the form the standard defines for a component's own parameters and the one libcosim
-applies); the default experiment carries the Open Simulation Platform's fixed-step
-annotation, which libcosim reads.
+Layout: ``SystemStructure.ssd`` at the root; the FMUs and the parameter sets (.ssv) under
+``resources/``, bound to the components (component-level ParameterBindings, the form the
+standard defines for a component's own parameters and the one libcosim applies); the default
+experiment carries the Open Simulation Platform's fixed-step annotation, which libcosim reads.
+
+ChargedSpacecraft binds one set per component. ChargedSpacecraftEnvironment binds one set,
+``resources/parameters.ssv``, to all three: each value is written once, and every unit takes
+the parameters it has (the orbit, epoch, field and drum go to torque and environment, the
+inertia to environment and attitude), so the units cannot disagree about the shared ones.
+libcosim applies only a component's first binding, so the shared values cannot be a second
+set beside per-component ones; it warns about the names a unit does not have and ignores them,
+as the standard allows.
 """
 
 from __future__ import annotations
@@ -15,10 +23,11 @@ import tempfile
 import xml.etree.ElementTree as ET
 import zipfile
 from collections.abc import Mapping
+from dataclasses import dataclass
 from pathlib import Path
 
 from .cosim import Connection, coupling
-from .fmi import lorentz_torque, rigid_body_attitude
+from .fmi import SSP_SYSTEMS, environment_torques, lorentz_torque, rigid_body_attitude
 from .fmi.variables import Var, base_unit
 from .scenario import Scenario, ScenarioError
 
@@ -29,11 +38,51 @@ OSP = "http://opensimulationplatform.com/SSP/OSPAnnotations"
 for _prefix, _uri in (("ssd", SSD), ("ssc", SSC), ("ssv", SSV), ("osp", OSP)):
     ET.register_namespace(_prefix, _uri)
 
-SYSTEM = "ChargedSpacecraft"
-COMPONENTS = {  # instance -> (FMU model identifier, variable table), in Gauss-Seidel order
-    "attitude": ("RigidBodyAttitude", rigid_body_attitude.VARIABLES),
-    "torque": ("LorentzTorque", lorentz_torque.VARIABLES),
+
+@dataclass(frozen=True)
+class System:
+    """One coupled system: its components (instance -> (FMU model identifier, variable table),
+    in Gauss-Seidel order) and whether one parameter set binds them all."""
+
+    name: str
+    description: str
+    components: dict[str, tuple[str, list[Var]]]
+    shared_parameters: bool = False
+
+    def connections(self, frame: str) -> list[Connection]:
+        env = "environment" if "environment" in self.components else None
+        return coupling(frame, environment=env)
+
+
+SYSTEMS = {
+    s.name: s
+    for s in (
+        System(
+            "ChargedSpacecraft",
+            "A charged spin-stabilised satellite: electric torque and rigid-body attitude",
+            {
+                "attitude": ("RigidBodyAttitude", rigid_body_attitude.VARIABLES),
+                "torque": ("LorentzTorque", lorentz_torque.VARIABLES),
+            },
+        ),
+        System(
+            "ChargedSpacecraftEnvironment",
+            "A charged spin-stabilised satellite: electric and environment torques (gravity "
+            "gradient, residual dipole, eddy currents, aerodynamic, solar pressure) on the rigid body",
+            {
+                "attitude": ("RigidBodyAttitude", rigid_body_attitude.VARIABLES),
+                "torque": ("LorentzTorque", lorentz_torque.VARIABLES),
+                "environment": ("EnvironmentTorques", environment_torques.VARIABLES),
+            },
+            shared_parameters=True,
+        ),
+    )
 }
+# fmi/ names the packages for build.py, which does not import this module (it imports numpy)
+assert {n: tuple(m for m, _ in s.components.values()) for n, s in SYSTEMS.items()} == SSP_SYSTEMS
+SYSTEM = "ChargedSpacecraft"
+COMPONENTS = SYSTEMS[SYSTEM].components
+SHARED_SET = "resources/parameters.ssv"  # the one set of a system with shared parameters
 DEFAULT_STEP = 0.1  # s
 DEFAULT_STOP = 5989.0  # s, one orbit
 
@@ -71,18 +120,17 @@ def parameter_set(
 
 
 def system_structure(
-    connections: list[Connection], step: float = DEFAULT_STEP, stop: float = DEFAULT_STOP
+    connections: list[Connection],
+    step: float = DEFAULT_STEP,
+    stop: float = DEFAULT_STOP,
+    system: str = SYSTEM,
 ) -> ET.Element:
     """The SystemStructure.ssd element tree."""
-    root = ET.Element(_q(SSD, "SystemStructureDescription"), version="1.0", name=SYSTEM)
-    system = ET.SubElement(
-        root,
-        _q(SSD, "System"),
-        name=SYSTEM,
-        description="A charged spin-stabilised satellite: electric torque and rigid-body attitude",
-    )
-    elements = ET.SubElement(system, _q(SSD, "Elements"))
-    for name, (model, variables) in COMPONENTS.items():
+    sys_ = SYSTEMS[system]
+    root = ET.Element(_q(SSD, "SystemStructureDescription"), version="1.0", name=sys_.name)
+    system_el = ET.SubElement(root, _q(SSD, "System"), name=sys_.name, description=sys_.description)
+    elements = ET.SubElement(system_el, _q(SSD, "Elements"))
+    for name, (model, variables) in sys_.components.items():
         comp = ET.SubElement(
             elements,
             _q(SSD, "Component"),
@@ -96,8 +144,9 @@ def system_structure(
                 c = ET.SubElement(connectors, _q(SSD, "Connector"), name=v.name, kind=v.causality)
                 ET.SubElement(c, _q(SSC, "Real"), unit=v.unit)
         bindings = ET.SubElement(comp, _q(SSD, "ParameterBindings"))
-        ET.SubElement(bindings, _q(SSD, "ParameterBinding"), source=f"resources/{name}.ssv")
-    conns = ET.SubElement(system, _q(SSD, "Connections"))
+        source = SHARED_SET if sys_.shared_parameters else f"resources/{name}.ssv"
+        ET.SubElement(bindings, _q(SSD, "ParameterBinding"), source=source)
+    conns = ET.SubElement(system_el, _q(SSD, "Connections"))
     for c in connections:
         su, sv = Connection.split(c.source)
         tu, tv = Connection.split(c.target)
@@ -108,7 +157,7 @@ def system_structure(
     used = sorted(
         {
             v.unit
-            for _, vs in COMPONENTS.values()
+            for _, vs in sys_.components.values()
             for v in vs
             if v.causality in ("input", "output") and v.type == "Real"
         }
@@ -132,6 +181,40 @@ def xml_bytes(el: ET.Element) -> bytes:
     return b'<?xml version="1.0" encoding="UTF-8"?>\n' + ET.tostring(el, encoding="utf-8") + b"\n"
 
 
+def shared_values(
+    system: System, parameters: Mapping[str, Mapping[str, float | int]] | None = None
+) -> tuple[list[Var], dict[str, float | int]]:
+    """The one parameter set of a system with shared parameters: every component's parameters,
+    each name once (in component order), and the values of ``parameters[component]``.
+    ValueError if two components disagree about a shared parameter's default or value."""
+    variables: dict[str, Var] = {}
+    values: dict[str, float | int] = {}
+    given: dict[str, str] = {}  # parameter -> the component whose value was taken
+    for _, table in system.components.values():
+        for v in table:
+            if v.causality != "parameter":
+                continue
+            seen = variables.setdefault(v.name, v)
+            if (seen.start, seen.unit, seen.type) != (v.start, v.unit, v.type):
+                raise ValueError(f"{system.name}: parameter {v.name} differs between the units that share it")
+    for name, vals in (parameters or {}).items():
+        if name not in system.components:
+            raise ValueError(
+                f"parameters given for unknown component {name!r} (components: {list(system.components)})"
+            )
+        table = {v.name for v in system.components[name][1] if v.causality == "parameter"}
+        for k, x in vals.items():
+            if k not in table:
+                raise ValueError(f"component {name!r} has no parameter {k!r}")
+            if k in values and values[k] != x:
+                raise ValueError(
+                    f"parameter {k} is shared: {given[k]} gives {values[k]!r}, {name} gives {x!r} "
+                    "(one parameter set binds one value to every unit)"
+                )
+            values[k], given[k] = x, name
+    return list(variables.values()), values
+
+
 def write_ssp(
     fmu_dir: str | Path,
     out: str | Path,
@@ -139,20 +222,30 @@ def write_ssp(
     step: float = DEFAULT_STEP,
     stop: float = DEFAULT_STOP,
     parameters: Mapping[str, Mapping[str, float | int]] | None = None,
+    system: str = SYSTEM,
 ) -> Path:
-    """Write the SSP package from the FMUs in fmu_dir; returns its path. The parameter sets
-    hold the reference scenario, with ``parameters[component]`` values replacing it."""
+    """Write the SSP package of ``system`` (a key of SYSTEMS) from the FMUs in fmu_dir; returns
+    its path. The parameter sets hold the reference scenario, with ``parameters[component]``
+    values replacing it (in a system with shared parameters, a shared one for every unit)."""
     fmu_dir, out = Path(fmu_dir), Path(out)
+    if system not in SYSTEMS:
+        raise ValueError(f"system = {system!r} is not one of {sorted(SYSTEMS)}")
+    sys_ = SYSTEMS[system]
     if not (math.isfinite(step) and step > 0):
         raise ValueError(f"step = {step!r} s must be positive")
+    shared = shared_values(sys_, parameters) if sys_.shared_parameters else None
     with zipfile.ZipFile(out, "w", zipfile.ZIP_DEFLATED) as z:
-        z.writestr("SystemStructure.ssd", xml_bytes(system_structure(coupling(frame), step, stop)))
-        for name, (model, variables) in COMPONENTS.items():
+        ssd = system_structure(sys_.connections(frame), step, stop, system)
+        z.writestr("SystemStructure.ssd", xml_bytes(ssd))
+        for name, (model, variables) in sys_.components.items():
             z.write(fmu_dir / f"{model}.fmu", f"resources/{model}.fmu")
-            values = (parameters or {}).get(name, {})
-            z.writestr(
-                f"resources/{name}.ssv", xml_bytes(parameter_set(f"{name} parameters", variables, values))
-            )
+            if shared is None:
+                values = (parameters or {}).get(name, {})
+                z.writestr(
+                    f"resources/{name}.ssv", xml_bytes(parameter_set(f"{name} parameters", variables, values))
+                )
+        if shared is not None:
+            z.writestr(SHARED_SET, xml_bytes(parameter_set(f"{system} parameters", *shared)))
     return out
 
 
@@ -197,22 +290,45 @@ def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict
     return values
 
 
-def _checked(values: dict[str, float | int], fmu: Path, origin: str) -> dict[str, float | int]:
-    """The values of a parameter set, each checked to be a parameter of that type in the FMU."""
+def _parameter_types(fmu: Path, origin: str) -> dict[str, str]:
+    """name -> type ("Real", "Integer", ...) of the FMU's parameters."""
     from fmpy import read_model_description
 
     try:
-        variables = {v.name: v for v in read_model_description(str(fmu)).modelVariables}
+        variables = read_model_description(str(fmu)).modelVariables
     except Exception as exc:  # fmpy raises several kinds for a damaged FMU
         raise ScenarioError(f"{origin}: cannot read the modelDescription of {fmu.name}: {exc}") from None
-    for name, value in values.items():
-        v = variables.get(name)
-        if v is None or v.causality != "parameter":
-            raise ScenarioError(f"{origin}: {fmu.name} has no parameter {name!r}")
-        kind = "Integer" if isinstance(value, int) else "Real"
-        if v.type != kind:
-            raise ScenarioError(f"{origin}: parameter {name!r} is {v.type} in {fmu.name}, given as {kind}")
-    return values
+    return {v.name: v.type for v in variables if v.causality == "parameter"}
+
+
+def _checked(values: dict[str, float | int], fmu: Path, origin: str) -> dict[str, float | int]:
+    """The values of a parameter set, each checked to be a parameter of that type in the FMU."""
+    return _checked_shared(values, {"": fmu}, origin)[""]
+
+
+def _checked_shared(
+    values: dict[str, float | int], fmus: Mapping[str, Path], origin: str
+) -> dict[str, dict[str, float | int]]:
+    """component -> the values of a parameter set bound to several components that are its
+    parameters. Each value must be a parameter of that type in at least one of them."""
+    types = {name: _parameter_types(fmu, origin) for name, fmu in fmus.items()}
+    kind_of = {int: "Integer", float: "Real"}
+    out: dict[str, dict[str, float | int]] = {name: {} for name in fmus}
+    for key, value in values.items():
+        kind = kind_of[type(value)]
+        having = [name for name in fmus if key in types[name]]
+        if not having:
+            names = ", ".join(fmu.name for fmu in fmus.values())
+            raise ScenarioError(
+                f"{origin}: {names} {'has' if len(fmus) == 1 else 'have'} no parameter {key!r}"
+            )
+        for name in having:
+            if types[name][key] != kind:
+                raise ScenarioError(
+                    f"{origin}: parameter {key!r} is {types[name][key]} in {fmus[name].name}, given as {kind}"
+                )
+            out[name][key] = value
+    return out
 
 
 def _member(z: zipfile.ZipFile, path: Path, name: str | None, what: str) -> bytes:
@@ -273,6 +389,7 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
         if elements is None:
             raise ScenarioError(f"{path}: SystemStructure.ssd has no System with Elements")
         units, parameters = {}, {}
+        bound: dict[str, list[str]] = {}  # parameter set -> the components bound to it, in order
         for comp in elements.findall(_q(SSD, "Component")):
             name, source = comp.get("name"), comp.get("source")
             if not name or name in units:
@@ -285,11 +402,15 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
             parameters[name] = {}
             for b in comp.iter(_q(SSD, "ParameterBinding")):
                 if b.get("source"):
-                    data = _member(z, path, b.get("source"), f"the parameter binding of {name!r}")
-                    origin = f"{path}: {b.get('source')}"
-                    parameters[name].update(_checked(read_parameter_set(data, origin), units[name], origin))
+                    bound.setdefault(b.get("source"), []).append(name)
         if not units:
             raise ScenarioError(f"{path}: SystemStructure.ssd has no Component")
+        for source, names in bound.items():  # a set bound to several components: each takes its own
+            data = _member(z, path, source, f"the parameter binding of {names[0]!r}")
+            origin = f"{path}: {source}"
+            shared = _checked_shared(read_parameter_set(data, origin), {n: units[n] for n in names}, origin)
+            for n, values in shared.items():
+                parameters[n].update(values)
         connections = []
         links = system.find(_q(SSD, "Connections"))
         for c in links.findall(_q(SSD, "Connection")) if links is not None else []:
@@ -309,7 +430,8 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
         except OSError as exc:
             raise ScenarioError(f"--ssv {name}={ssv}: cannot read {ssv}: {exc.strerror}") from None
         parameters[name].update(_checked(read_parameter_set(data, str(ssv)), units[name], str(ssv)))
-    frame = "equatorial" if any(c.source.endswith(".MX") for c in connections) else "body"
+    # the frame of the electric torque: which attitude port it feeds (the environment's is MX2..)
+    frame = "equatorial" if any(c.target.endswith(".MX") for c in connections) else "body"
     return Scenario(
         units=units,
         parameters=parameters,

@@ -32,8 +32,11 @@ TABLES = {
     "RigidBodyAttitude": rigid_body_attitude.VARIABLES,
     "EnvironmentTorques": environment_torques.VARIABLES,
 }
-SSP_UNITS = ("LorentzTorque", "RigidBodyAttitude")  # the units ChargedSpacecraft.ssp embeds
-ARTEFACTS = ["LorentzTorque.fmu", "RigidBodyAttitude.fmu", "EnvironmentTorques.fmu", "ChargedSpacecraft.ssp"]
+SSP_UNITS = {  # the units each package embeds
+    "ChargedSpacecraft.ssp": ("LorentzTorque", "RigidBodyAttitude"),
+    "ChargedSpacecraftEnvironment.ssp": ("LorentzTorque", "RigidBodyAttitude", "EnvironmentTorques"),
+}
+ARTEFACTS = ["LorentzTorque.fmu", "RigidBodyAttitude.fmu", "EnvironmentTorques.fmu", *SSP_UNITS]
 
 
 def run_child(
@@ -60,10 +63,11 @@ def assert_sound(out_dir: Path) -> None:
         assert schema.validate(doc), schema.error_log
         units = {sv.get("name"): sv[0].get("unit") for sv in doc.iter("ScalarVariable")}
         assert units == {v.name: (v.unit if v.type == "Real" else None) for v in table}
-    with zipfile.ZipFile(out_dir / "ChargedSpacecraft.ssp") as z:
-        assert z.testzip() is None
-        for model in SSP_UNITS:
-            assert z.read(f"resources/{model}.fmu") == (out_dir / f"{model}.fmu").read_bytes()
+    for ssp, models in SSP_UNITS.items():
+        with zipfile.ZipFile(out_dir / ssp) as z:
+            assert z.testzip() is None
+            for model in models:
+                assert z.read(f"resources/{model}.fmu") == (out_dir / f"{model}.fmu").read_bytes()
 
 
 @pytest.fixture

@@ -13,3 +13,9 @@ SLAVE_MODULES = {
     "EnvironmentTorques": "environment_torques",
 }
 MODEL_IDENTIFIERS = tuple(SLAVE_MODULES)
+# The SSP packages `lorentz-fmu build` writes (lorentz_fmu.ssp.SYSTEMS): system -> its units'
+# model identifiers, in Gauss-Seidel order. Here, so that build.py names them without ssp.py.
+SSP_SYSTEMS = {
+    "ChargedSpacecraft": ("RigidBodyAttitude", "LorentzTorque"),
+    "ChargedSpacecraftEnvironment": ("RigidBodyAttitude", "LorentzTorque", "EnvironmentTorques"),
+}

@@ -34,11 +34,16 @@ def simulate_libcosim(ssp: str | Path, stop: float, step: float, outputs: Sequen
     if not (math.isfinite(stop) and stop >= step):
         raise ValueError(f"stop = {stop!r} s must be finite and at least one step = {step!r} s")
     check_result_size(0.0, stop, step, len(outputs))
-    log_output_level(CosimLogLevel.WARNING)
     step_ns = round(step * 1e9)  # libcosim counts time in integer nanoseconds
     if step_ns <= 0 or abs(step_ns * 1e-9 - step) > 1e-15 * max(1.0, step):
         raise ValueError(f"step = {step!r} s is not a whole number of nanoseconds")
-    execution = CosimExecution.from_ssp_file(str(ssp), step_size=step_ns)
+    # A parameter set bound to several components (ChargedSpacecraftEnvironment.ssp) holds
+    # names each unit lacks; libcosim ignores them, as SSP allows, with one warning per name.
+    log_output_level(CosimLogLevel.ERROR)
+    try:
+        execution = CosimExecution.from_ssp_file(str(ssp), step_size=step_ns)
+    finally:
+        log_output_level(CosimLogLevel.WARNING)
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     # libcosim initializes inside its first step, after which the last-value observer holds
