@@ -20,7 +20,6 @@ from lorentz_fmu.cosim import STATE_OUTPUTS, Connection, coupling, simulate
 from lorentz_fmu.cosim.engines.native import simulate_native
 from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, WARNING, FmuInstance
 from lorentz_fmu.fmi import environment_torques as et
-from lorentz_fmu.fmi import rigid_body_attitude as rba
 from lorentz_fmu.native_build import UNITS
 from lorentz_fmu.physics import igrf
 from lorentz_fmu.physics.environment_unit import SWITCHES
@@ -264,19 +263,10 @@ def test_build_native_lists_the_unit(native_dir):
 
 # --- three units under the native engine ------------------------------------------------------------
 
-ENV_PORT = ("MX2", "MY2", "MZ2") if "MX2" in {v.name for v in rba.VARIABLES} else None
-
 
 def three_units() -> list[Connection]:
-    """torque -> attitude, environment -> attitude, the attitude state -> both. Without the
-    attitude's second N-frame port the electric torque goes in body components."""
-    links = coupling("equatorial" if ENV_PORT else "body")
-    links += [Connection(f"attitude.{v}", f"environment.{v}") for v in STATE_OUTPUTS]
-    port = ENV_PORT or ("MX", "MY", "MZ")
-    links += [
-        Connection(f"environment.{a}", f"attitude.{b}") for a, b in zip(("MX", "MY", "MZ"), port, strict=True)
-    ]
-    return links
+    """torque -> attitude.MX..MZ, environment -> attitude.MX2..MZ2, the attitude state -> both."""
+    return coupling(environment="environment")
 
 
 THREE_OUTPUTS = [f"attitude.{v}" for v in STATE_OUTPUTS] + [
@@ -300,7 +290,7 @@ def test_native_engine_runs_torque_environment_attitude_bit_identically(
     # the spin beyond what the electric torque alone does
     alone = simulate_native(
         {"attitude": native_attitude, "torque": native_torque},
-        coupling("equatorial" if ENV_PORT else "body"),
+        coupling(),
         **{**kw, "outputs": THREE_OUTPUTS[:7]},
     )
     assert np.abs(native["environment.MX"]).max() > 1e-6  # N.m, the budget's size
