@@ -16,6 +16,7 @@ from c_hosting import compile_c
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from lorentz_fmu import api
 from lorentz_fmu.cosim import STATE_OUTPUTS, Connection, coupling, simulate
 from lorentz_fmu.cosim.engines.native import simulate_native
 from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, WARNING, FmuInstance
@@ -297,20 +298,41 @@ def test_native_engine_runs_torque_environment_attitude_bit_identically(
     assert np.abs(native["attitude.wz"][-1] - alone["attitude.wz"][-1]) > 1e-7  # rad/s
 
 
-def test_three_native_units_agree_with_the_three_pythonfmu_units(
-    native_torque, native_environment, native_attitude, torque_fmu, environment_fmu, attitude_fmu
-):
-    kw = dict(stop=10.0, step=0.1, outputs=THREE_OUTPUTS, parameters={"torque": {"Q": 1.0}})
-    native = simulate(
-        {"attitude": native_attitude, "torque": native_torque, "environment": native_environment},
-        three_units(),
-        **kw,
-    )
-    python = simulate(
-        {"attitude": attitude_fmu, "torque": torque_fmu, "environment": environment_fmu}, three_units(), **kw
-    )
+SCENARIO = """
+[simulation]
+stop = 10.0
+step = 0.1
+outputs = [{outputs}]
+
+[units.attitude]
+fmu = "RigidBodyAttitude"
+
+[units.torque]
+fmu = "LorentzTorque"
+parameters = {{ Q = 1.0, jd0 = "2026-12-13T00:00:00Z", field_model = 2 }}
+
+[units.environment]
+fmu = "EnvironmentTorques"
+parameters = {{ jd0 = "2026-12-13T00:00:00Z", field_model = 2, aerodynamic = false }}
+{connections}
+"""
+
+
+def test_a_three_unit_scenario_runs_natively_as_with_the_pythonfmu_units(tmp_path, fmu_dir, native_dir):
+    # a scenario file through the API, as `lorentz-fmu simulate [--native]` runs it: the
+    # pythonfmu units under the Python master, then the native ones under the native engine
+    links = "".join(f'[[connections]]\nfrom = "{c.source}"\nto = "{c.target}"\n' for c in three_units())
+    path = tmp_path / "three.toml"
+    path.write_text(SCENARIO.format(outputs=", ".join(f'"{o}"' for o in THREE_OUTPUTS), connections=links))
+    build = tmp_path / "build"
+    shutil.copytree(fmu_dir, build)
+    shutil.copytree(native_dir, build / "native")
+    python = api.run_scenario(path, build_dir=build, engine="python")
+    native = api.run_scenario(path, build_dir=build, native=True, engine="native")
+    assert python.dtype.names == native.dtype.names and len(native) == 101
     a = np.column_stack([native[c] for c in native.dtype.names])
     b = np.column_stack([python[c] for c in python.dtype.names])
     rel = (np.abs(a - b).max(axis=0) / np.abs(b).max(axis=0)).max()
     print(f"largest relative difference {rel:.2e}")
     assert rel <= COUPLED_REL_TOL
+    assert np.abs(native["environment.MX"]).max() > 1e-6  # N.m: the environment torque acted
