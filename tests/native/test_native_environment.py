@@ -18,7 +18,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 from lorentz_fmu import api
 from lorentz_fmu.cosim import STATE_OUTPUTS, Connection, coupling, simulate
-from lorentz_fmu.cosim.engines.native import simulate_native
+from lorentz_fmu.cosim.engines.native import is_native_fmu, simulate_native
 from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, WARNING, FmuInstance
 from lorentz_fmu.fmi import environment_torques as et
 from lorentz_fmu.native_build import UNITS
@@ -36,6 +36,7 @@ JD_FIRST, JD_LAST = igrf.load_coefficients().jds[0], igrf.load_coefficients().jd
 # sum() of the five torques is compensated.
 AGREEMENT_REL_TOL = 1e-12  # 1, of each output's largest magnitude over the run
 COUPLED_REL_TOL = 1e-12  # 1, of each recorded column's largest magnitude
+LIBCOSIM_REL_TOL = 1e-10  # 1, of each column's largest magnitude: same algorithm, round-off only
 
 
 def switch_value(name: str, on: bool):
@@ -336,3 +337,32 @@ def test_a_three_unit_scenario_runs_natively_as_with_the_pythonfmu_units(tmp_pat
     print(f"largest relative difference {rel:.2e}")
     assert rel <= COUPLED_REL_TOL
     assert np.abs(native["environment.MX"]).max() > 1e-6  # N.m: the environment torque acted
+
+
+def test_libcosim_runs_the_three_unit_package_with_native_units(native_dir, tmp_path):
+    # ChargedSpacecraftEnvironment.ssp written from the native FMUs, in an engine no one here
+    # wrote, against our Jacobi master holding its inputs as libcosim does
+    pytest.importorskip("libcosimpy")
+    from lorentz_fmu.cosim.engines.libcosim import simulate_libcosim
+    from lorentz_fmu.ssp import load_ssp, write_ssp
+
+    stop, step = 10.0, 0.1
+    package = write_ssp(native_dir, tmp_path / "three.ssp", step=step, system="ChargedSpacecraftEnvironment")
+    lc = simulate_libcosim(package, stop, step, THREE_OUTPUTS)
+    sc = load_ssp(package, workdir=tmp_path / "x")
+    assert sorted(sc.units) == ["attitude", "environment", "torque"]
+    assert all(is_native_fmu(p) for p in sc.units.values())  # the package holds the native units
+    ours = simulate(
+        sc.units,
+        sc.connections,
+        stop=stop,
+        step=step,
+        parameters=sc.parameters,
+        outputs=THREE_OUTPUTS,
+        algorithm="jacobi",
+        scheme="hold",
+    )
+    assert len(lc) == len(ours) == round(stop / step) + 1
+    for c in THREE_OUTPUTS:
+        scale = np.abs(ours[c]).max()
+        assert scale > 0.0 and np.abs(lc[c] - ours[c]).max() <= LIBCOSIM_REL_TOL * scale, c
