@@ -51,15 +51,17 @@ def random_torque_inputs(rng: np.random.Generator) -> dict[str, float]:
     }
 
 
-def run_torque(fmu, params, input_seq, times) -> np.ndarray:
+def run_torque(fmu, params, input_seq, times, outputs: list[str] = TORQUE_OUTPUTS) -> np.ndarray:
+    """The outputs of a direct-feedthrough unit (LorentzTorque, EnvironmentTorques) before and
+    after each step between the ``times``, for the inputs of ``input_seq``."""
     rows = []
     with FmuInstance(fmu, "torque") as u:
         u.initialize(float(times[0]), values=params)
         for k, inputs in enumerate(input_seq):
             u.set(inputs)
-            rows.append(u.get(TORQUE_OUTPUTS))  # direct feedthrough, at times[k]
+            rows.append(u.get(outputs))  # direct feedthrough, at times[k]
             assert u.do_step(float(times[k]), float(times[k + 1] - times[k])) == OK
-            rows.append(u.get(TORQUE_OUTPUTS))  # at times[k + 1], same inputs
+            rows.append(u.get(outputs))  # at times[k + 1], same inputs
     return np.array(rows)
 
 

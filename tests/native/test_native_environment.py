@@ -24,7 +24,7 @@ from lorentz_fmu.fmi import environment_torques as et
 from lorentz_fmu.native_build import UNITS
 from lorentz_fmu.physics import igrf
 from lorentz_fmu.physics.environment_unit import SWITCHES
-from test_native_agreement import assert_agree, random_torque_inputs, random_torque_parameters
+from test_native_agreement import assert_agree, random_torque_inputs, random_torque_parameters, run_torque
 from test_native_interface import variables_xml
 
 HERE = Path(__file__).resolve().parent
@@ -61,18 +61,6 @@ def random_environment_parameters(rng: np.random.Generator, field_model: int, or
     return p
 
 
-def run_environment(fmu, params, input_seq, times) -> np.ndarray:
-    rows = []
-    with FmuInstance(fmu, "environment") as u:
-        u.initialize(float(times[0]), values=params)
-        for k, inputs in enumerate(input_seq):
-            u.set(inputs)
-            rows.append(u.get(OUTPUTS))  # direct feedthrough, at times[k]
-            assert u.do_step(float(times[k]), float(times[k + 1] - times[k])) == OK
-            rows.append(u.get(OUTPUTS))  # at times[k + 1], same inputs
-    return np.array(rows)
-
-
 @pytest.mark.parametrize(("field_model", "orbit_model"), [(1, 1), (2, 2), (3, 1)])
 def test_environment_unit_matches_python_for_random_parameters_and_inputs(
     field_model, orbit_model, native_environment, environment_fmu
@@ -83,8 +71,8 @@ def test_environment_unit_matches_python_for_random_parameters_and_inputs(
         params = random_environment_parameters(rng, field_model, orbit_model)
         times = np.concatenate([[0.0], np.cumsum(rng.uniform(1.0, 7200.0, size=8))])
         inputs = [random_torque_inputs(rng) for _ in range(len(times) - 1)]
-        native = run_environment(native_environment, params, inputs, times)
-        python = run_environment(environment_fmu, params, inputs, times)
+        native = run_torque(native_environment, params, inputs, times, OUTPUTS)
+        python = run_torque(environment_fmu, params, inputs, times, OUTPUTS)
         assert_agree(native, python, OUTPUTS)
         lit += list(python[:, OUTPUTS.index("illumination")])
     assert {0.0, 1.0} <= set(lit)  # the shadow and the Sun's side both compared

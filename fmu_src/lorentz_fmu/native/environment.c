@@ -13,7 +13,6 @@
 #define ET_TABLE
 #include "vars_EnvironmentTorques.h"
 
-#define QUAT_NORM_TOL 1e-6 /* input quaternions farther than this from unit norm are logged */
 #define N_ATTITUDE_OUT 21  /* MggX..MsrpZ, MX..MZ, Mx..Mz */
 #define N_ORBIT_OUT 5      /* rho, sunX, sunY, sunZ, illumination */
 
@@ -110,31 +109,6 @@ static int environment_now(fmu_t *c, environment_t *env, double orbit_out[N_ORBI
     return 1;
 }
 
-/* Why the inputs cannot give a torque, into why ("" if they can): lorentz_torque.input_problem. */
-static int input_problem(const fmu_state_t *s, char *why, size_t n)
-{
-    const double *q = &s->r[ET_q1], *w = &s->r[ET_wx];
-    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    char tup[4 * (PY_REPR_SIZE + 2) + 3], rq[PY_REPR_SIZE];
-    if (!(isfinite(qn) && qn > 0.0)) {
-        snprintf(why, n, "input quaternion (q1, q2, q3, q4) = %s has norm %s; it must be finite and non-zero",
-                 py_tuple(q, 4, tup), py_repr(qn, rq));
-        return 1;
-    }
-    if (!(isfinite(w[0]) && isfinite(w[1]) && isfinite(w[2]))) {
-        snprintf(why, n, "input body rates (wx, wy, wz) = %s rad/s must be finite", py_tuple(w, 3, tup));
-        return 1;
-    }
-    why[0] = '\0';
-    return 0;
-}
-
-static void reject(fmu_t *c, const char *why)
-{
-    if (strcmp(why, c->input_error) != 0) fmu_log(c, fmi2Warning, "%s; outputs keep their last valid values", why);
-    snprintf(c->input_error, sizeof c->input_error, "%s", why);
-}
-
 static void refresh(fmu_t *c)
 {
     fmu_state_t *s = &c->s;
@@ -147,25 +121,20 @@ static void refresh(fmu_t *c)
     double orbit_out[N_ORBIT_OUT];
     int bad;
     if (!environment_now(c, &env, orbit_out, why, sizeof why, &bad, bad_why)) {
-        reject(c, why);
+        feedthrough_reject(c, why);
         return;
     }
     /* the Python unit's order: these outputs, the inputs, the torques; a non-finite value is
      * never an output (the last valid one stays) */
     for (int k = 0; k < N_ORBIT_OUT; ++k)
         if (isfinite(orbit_out[k])) s->r[ET_rho + k] = orbit_out[k];
-    if (input_problem(s, why, sizeof why)) {
-        reject(c, why);
+    if (feedthrough_input_problem(s, ET_q1, ET_wx, why, sizeof why)) {
+        feedthrough_reject(c, why);
         return;
     }
     const double *q = &s->r[ET_q1], *w = &s->r[ET_wx];
+    feedthrough_warn_norm(c, q);
     double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (fabs(qn - 1.0) > QUAT_NORM_TOL && !s->warned_norm) {
-        char rq[PY_REPR_SIZE];
-        s->warned_norm = 1;
-        fmu_log(c, fmi2Warning, "input quaternion norm %s is off 1 by more than %g; it is normalized (logged once)",
-                py_repr(qn, rq), QUAT_NORM_TOL);
-    }
     double q_unit[4] = {q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn};
     environment_params_t p;
     environment_params_from(s, &p);
@@ -175,12 +144,12 @@ static void refresh(fmu_t *c)
         if (!isfinite(values[k])) {
             snprintf(why, sizeof why, "non-finite torque at t = %s s (check the inertia, m_res, k_eddy, cp)",
                      py_repr(s->t, rt));
-            reject(c, why);
+            feedthrough_reject(c, why);
             return;
         }
     }
     if (bad) { /* the torques are finite, but not rho, the Sun or the shadow */
-        reject(c, bad_why);
+        feedthrough_reject(c, bad_why);
         return;
     }
     c->input_error[0] = '\0';
@@ -206,20 +175,8 @@ static int check_experiment(fmu_t *c)
 
 static fmi2Status do_step(fmu_t *c, double t, double h)
 {
-    /* the outputs at the step's start for the inputs given: a bad input or a non-finite torque is
-     * a Discard; so is a step to a date that IGRF-14 does not cover */
-    refresh(c);
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE], rh[PY_REPR_SIZE];
-    if (input_problem(&c->s, why, sizeof why) || c->input_error[0]) {
-        if (!why[0]) snprintf(why, sizeof why, "%s", c->input_error);
-        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
-        return fmi2Discard;
-    }
-    if (c->params_valid && !torque_date_ok(&c->tp, t + h, why, sizeof why)) {
-        fmu_log(c, fmi2Discard, "doStep at t = %s s, h = %s s discarded: %s", py_repr(t, rt), py_repr(h, rh), why);
-        return fmi2Discard;
-    }
-    return fmi2OK;
+    refresh(c); /* the outputs at the step's start, for the inputs given */
+    return feedthrough_do_step(c, ET_q1, ET_wx, t, h);
 }
 
 const fmu_unit_t FMU_UNIT = {

@@ -222,6 +222,62 @@ int torque_experiment_errors(fmu_t *c, int sky)
     return 0;
 }
 
+/* ---- direct-feedthrough units (fmi/feedthrough.py) ---------------------------------- */
+
+#define QUAT_NORM_TOL 1e-6 /* input quaternions farther than this from unit norm are logged */
+
+int feedthrough_input_problem(const fmu_state_t *s, int q_vr, int w_vr, char *why, size_t n)
+{
+    const double *q = &s->r[q_vr], *w = &s->r[w_vr];
+    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    char tup[4 * (PY_REPR_SIZE + 2) + 3], rq[PY_REPR_SIZE];
+    if (!(isfinite(qn) && qn > 0.0)) {
+        snprintf(why, n, "input quaternion (q1, q2, q3, q4) = %s has norm %s; it must be finite and non-zero",
+                 py_tuple(q, 4, tup), py_repr(qn, rq));
+        return 1;
+    }
+    if (!(isfinite(w[0]) && isfinite(w[1]) && isfinite(w[2]))) {
+        snprintf(why, n, "input body rates (wx, wy, wz) = %s rad/s must be finite", py_tuple(w, 3, tup));
+        return 1;
+    }
+    why[0] = '\0';
+    return 0;
+}
+
+void feedthrough_reject(fmu_t *c, const char *why)
+{
+    if (strcmp(why, c->input_error) != 0) fmu_log(c, fmi2Warning, "%s; outputs keep their last valid values", why);
+    snprintf(c->input_error, sizeof c->input_error, "%s", why);
+}
+
+void feedthrough_warn_norm(fmu_t *c, const double q[4])
+{
+    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+    if (fabs(qn - 1.0) > QUAT_NORM_TOL && !c->s.warned_norm) {
+        char rq[PY_REPR_SIZE];
+        c->s.warned_norm = 1;
+        fmu_log(c, fmi2Warning, "input quaternion norm %s is off 1 by more than %g; it is normalized (logged once)",
+                py_repr(qn, rq), QUAT_NORM_TOL);
+    }
+}
+
+fmi2Status feedthrough_do_step(fmu_t *c, int q_vr, int w_vr, double t, double h)
+{
+    /* the outputs at the step's start for the inputs given must exist; so must IGRF-14 at t + h,
+     * where the outputs will belong */
+    char why[sizeof c->input_error], rt[PY_REPR_SIZE], rh[PY_REPR_SIZE];
+    if (feedthrough_input_problem(&c->s, q_vr, w_vr, why, sizeof why) || c->input_error[0]) {
+        if (!why[0]) snprintf(why, sizeof why, "%s", c->input_error);
+        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
+        return fmi2Discard;
+    }
+    if (c->params_valid && !torque_date_ok(&c->tp, t + h, why, sizeof why)) {
+        fmu_log(c, fmi2Discard, "doStep at t = %s s, h = %s s discarded: %s", py_repr(t, rt), py_repr(h, rh), why);
+        return fmi2Discard;
+    }
+    return fmi2OK;
+}
+
 static double start_norm(const double *q0)
 {
     double ss = 0.0;

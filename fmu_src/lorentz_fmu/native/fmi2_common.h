@@ -131,6 +131,19 @@ int torque_date_ok(const torque_params_t *p, double t, char *why, size_t n);
 /* For check_experiment: the dates of the start and stop time (field_model 2), sky parameters at
  * sky in c->s; logged with fmi2Error. */
 int torque_experiment_errors(fmu_t *c, int sky);
+/* Direct-feedthrough units on the attitude inputs q1..q4 (value references from q_vr on) and wx..wz
+ * (from w_vr on), as fmi/feedthrough.py: LorentzTorque and EnvironmentTorques. */
+/* 1 with the reason into why if the inputs cannot give a torque (feedthrough.input_problem), else 0
+ * and why "". */
+int feedthrough_input_problem(const fmu_state_t *s, int q_vr, int w_vr, char *why, size_t n);
+/* The outputs keep their last valid values: why is logged (Warning) when it is a new reason, and kept
+ * in c->input_error for the next doStep. */
+void feedthrough_reject(fmu_t *c, const char *why);
+/* Logs once per instance (Warning) that the input quaternion q is off unit norm; it is normalized. */
+void feedthrough_warn_norm(fmu_t *c, const double q[4]);
+/* doStep after the unit's refresh(): Discard for bad inputs or the reason the outputs could not be
+ * had, or for a step ending at a date IGRF-14 does not cover; else OK. */
+fmi2Status feedthrough_do_step(fmu_t *c, int q_vr, int w_vr, double t, double h);
 /* Outputs q1..T_rot (11 values) of the rigid body from s, parameters at base. */
 void rigid_body_outputs(const fmu_state_t *s, int base, double out[11]);
 /* Initial state y from the parameters at base; logs if q0 is not normalized. */

@@ -12,8 +12,6 @@
 #define LT_TABLE
 #include "vars_LorentzTorque.h"
 
-#define QUAT_NORM_TOL 1e-6 /* input quaternions farther than this from unit norm are logged */
-
 static int check_parameters(fmu_t *c, const fmu_state_t *s)
 {
     return lorentz_torque_parameter_errors(c, LT_VARIABLES, s, 0, LT_jd0);
@@ -28,31 +26,6 @@ static void changed(fmu_t *c, int vr)
 }
 
 static void restored(fmu_t *c) { c->dirty = c->params_changed = 1; }
-
-/* Why the inputs cannot give a torque, into why ("" if they can). */
-static int input_problem(const fmu_state_t *s, char *why, size_t n)
-{
-    const double *q = &s->r[LT_q1], *w = &s->r[LT_wx];
-    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    char tup[4 * (PY_REPR_SIZE + 2) + 3], rq[PY_REPR_SIZE];
-    if (!(isfinite(qn) && qn > 0.0)) {
-        snprintf(why, n, "input quaternion (q1, q2, q3, q4) = %s has norm %s; it must be finite and non-zero",
-                 py_tuple(q, 4, tup), py_repr(qn, rq));
-        return 1;
-    }
-    if (!(isfinite(w[0]) && isfinite(w[1]) && isfinite(w[2]))) {
-        snprintf(why, n, "input body rates (wx, wy, wz) = %s rad/s must be finite", py_tuple(w, 3, tup));
-        return 1;
-    }
-    why[0] = '\0';
-    return 0;
-}
-
-static void reject(fmu_t *c, const char *why)
-{
-    if (strcmp(why, c->input_error) != 0) fmu_log(c, fmi2Warning, "%s; outputs keep their last valid values", why);
-    snprintf(c->input_error, sizeof c->input_error, "%s", why);
-}
 
 static void refresh(fmu_t *c)
 {
@@ -69,7 +42,7 @@ static void refresh(fmu_t *c)
     double t = s->t;
     char why[sizeof c->input_error], rt[PY_REPR_SIZE];
     if (!torque_date_ok(&c->tp, t, why, sizeof why)) { /* IGRF-14 has no field then */
-        reject(c, why);
+        feedthrough_reject(c, why);
         return;
     }
     if (!c->orbit_valid || c->orbit_t != t) {
@@ -83,24 +56,18 @@ static void refresh(fmu_t *c)
     for (int k = 0; k < 12; ++k) {
         if (!isfinite(orbit[k])) { /* e.g. |B| overflows for a huge B0: never an inf or NaN output */
             snprintf(why, sizeof why, "non-finite orbit or field at t = %s s (check a, e, mu, B0)", py_repr(t, rt));
-            reject(c, why);
+            feedthrough_reject(c, why);
             return;
         }
     }
     static const int ORBIT_VR[12] = {LT_BX, LT_BY, LT_BZ, LT_B, LT_X, LT_Y, LT_Z, LT_VX, LT_VY, LT_VZ, LT_f, LT_r};
     for (int k = 0; k < 12; ++k) s->r[ORBIT_VR[k]] = orbit[k];
-    if (input_problem(s, why, sizeof why)) {
-        reject(c, why);
+    if (feedthrough_input_problem(s, LT_q1, LT_wx, why, sizeof why)) {
+        feedthrough_reject(c, why);
         return;
     }
     const double *q = &s->r[LT_q1], *w = &s->r[LT_wx];
-    double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (fabs(qn - 1.0) > QUAT_NORM_TOL && !s->warned_norm) {
-        char rq[PY_REPR_SIZE];
-        s->warned_norm = 1;
-        fmu_log(c, fmi2Warning, "input quaternion norm %s is off 1 by more than %g; it is normalized (logged once)",
-                py_repr(qn, rq), QUAT_NORM_TOL);
-    }
+    feedthrough_warn_norm(c, q);
     double A[3][3], M_B[3], M_N[3], B_B[3];
     torque_B(&c->tp, st, c->B_N, q, w, A, M_B);
     tmatvec(A, M_B, M_N);
@@ -109,7 +76,7 @@ static void refresh(fmu_t *c)
     for (int k = 0; k < 9; ++k) {
         if (!isfinite(values[k])) {
             snprintf(why, sizeof why, "non-finite torque at t = %s s (check Q, d, h)", py_repr(t, rt));
-            reject(c, why);
+            feedthrough_reject(c, why);
             return;
         }
     }
@@ -120,20 +87,8 @@ static void refresh(fmu_t *c)
 
 static fmi2Status do_step(fmu_t *c, double t, double h)
 {
-    /* The torque at the step's start, for the inputs given: non-finite is a Discard; so is a
-     * step to a date that IGRF-14 does not cover (the outputs at t + h would need it). */
-    refresh(c);
-    char why[sizeof c->input_error], rt[PY_REPR_SIZE], rh[PY_REPR_SIZE];
-    if (input_problem(&c->s, why, sizeof why) || c->input_error[0]) {
-        if (!why[0]) snprintf(why, sizeof why, "%s", c->input_error);
-        fmu_log(c, fmi2Discard, "doStep at t = %s s discarded: %s", py_repr(t, rt), why);
-        return fmi2Discard;
-    }
-    if (c->params_valid && !torque_date_ok(&c->tp, t + h, why, sizeof why)) {
-        fmu_log(c, fmi2Discard, "doStep at t = %s s, h = %s s discarded: %s", py_repr(t, rt), py_repr(h, rh), why);
-        return fmi2Discard;
-    }
-    return fmi2OK;
+    refresh(c); /* the torque at the step's start, for the inputs given */
+    return feedthrough_do_step(c, LT_q1, LT_wx, t, h);
 }
 
 const fmu_unit_t FMU_UNIT = {
