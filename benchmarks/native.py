@@ -85,7 +85,8 @@ def main() -> None:
     _, mono = timed(lambda: simulate_monolithic(t, {"Q": 1.0}, rtol=1e-10, atol=1e-10))
     rows = [("monolithic scipy DOP853, rtol 1e-10", "", mono, 1.0)]
     with tempfile.TemporaryDirectory() as tmp:
-        lt, rba, cs = build_native(f"{tmp}/native")
+        built = {p.stem: p for p in build_native(f"{tmp}/native")}
+        lt, rba, cs = (built[m] for m in ("LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft"))
         native = {"attitude": rba, "torque": lt}
         res, pair_wall = timed(lambda: pair(native, args.stop, engine="native"))
         n_steps = len(res) - 1
