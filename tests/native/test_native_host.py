@@ -76,24 +76,30 @@ def test_session_under_valgrind_has_no_invalid_access_and_no_leak(model, native_
     assert all(math.isfinite(float(x)) for x in proc.stdout.strip().split(","))
 
 
-def test_a_copy_compiled_from_its_own_sources_runs_and_agrees(native_torque, tmp_path):
+# EnvironmentTorques has C files of its own beside the common ones (its <SourceFiles> lists them)
+OWN_SOURCES = ["LorentzTorque", pytest.param("EnvironmentTorques", marks=pytest.mark.slow)]
+
+
+@pytest.mark.parametrize("model", OWN_SOURCES)
+def test_a_copy_compiled_from_its_own_sources_runs_and_agrees(model, native_dir, tmp_path):
     if shutil.which("cmake") is None:
         pytest.skip("cmake not installed (fmpy.build.build_platform_binary needs it)")
     from fmpy.build import build_platform_binary
 
+    native = native_dir / f"{model}.fmu"
     unzipped = tmp_path / "copy"
-    zipfile.ZipFile(native_torque).extractall(unzipped)
-    so = unzipped / "binaries" / "linux64" / "LorentzTorque.so"
+    zipfile.ZipFile(native).extractall(unzipped)
+    so = unzipped / "binaries" / "linux64" / f"{model}.so"
     so.unlink()
     (tmp_path / "build").mkdir()
     build_platform_binary(unzipped, tmp_path / "build")
     assert so.is_file()
-    rebuilt = tmp_path / "LorentzTorque.fmu"
+    rebuilt = tmp_path / f"{model}.fmu"
     with zipfile.ZipFile(rebuilt, "w") as z:
         for p in sorted(unzipped.rglob("*")):
             if p.is_file():
                 z.write(p, p.relative_to(unzipped).as_posix())
-    values, outputs, step = CASES["LorentzTorque"]
+    values, outputs, step = CASES[model]
 
     def run(fmu):
         with FmuInstance(fmu, "t") as u:
@@ -104,5 +110,5 @@ def test_a_copy_compiled_from_its_own_sources_runs_and_agrees(native_torque, tmp
                 rows.append(u.get(outputs))
         return np.array(rows)
 
-    a, b = run(rebuilt), run(native_torque)
+    a, b = run(rebuilt), run(native)
     assert (np.abs(a - b) <= HOST_REL_TOL * np.abs(b).max(axis=0)).all()
