@@ -61,6 +61,9 @@ class Scenario:
     outputs: list[str] = field(default_factory=list)
     source: Path | None = None
     keys: dict[str, str] = field(default_factory=lambda: dict(TOML_KEYS))  # start/stop/step -> origin
+    # unit -> the units one parameter set binds with it (an SSP package's shared set): a value
+    # set for one of them goes to every one that has that parameter
+    shared: dict[str, tuple[str, ...]] = field(default_factory=dict)
     resources: object = field(default=None, repr=False, compare=False)  # keeps the units' folder alive
 
     def run_kwargs(self) -> dict:
@@ -195,14 +198,16 @@ def load(path: str | Path, build_dir: str | Path = "build") -> Scenario:
         kinds = {n: Path(p).stem for n, p in units.items()}
         torque = [n for n, k in kinds.items() if k == "LorentzTorque"]
         attitude = [n for n, k in kinds.items() if k == "RigidBodyAttitude"]
-        if len(torque) != 1 or len(attitude) != 1:
+        environment = [n for n, k in kinds.items() if k == "EnvironmentTorques"]
+        if len(torque) != 1 or len(attitude) != 1 or len(environment) > 1:
             raise ScenarioError(
                 f"{path}: without [[connections]], the scenario needs one LorentzTorque "
-                "and one RigidBodyAttitude unit"
+                "and one RigidBodyAttitude unit (and at most one EnvironmentTorques)"
             )
         if frame not in FRAMES:
             raise ScenarioError(f"{path}: simulation.frame = {frame!r} must be one of {sorted(FRAMES)}")
-        connections = coupling(frame, torque[0], attitude[0])
+        # an EnvironmentTorques unit feeds the attitude's second N-frame port MX2..MZ2
+        connections = coupling(frame, torque[0], attitude[0], environment[0] if environment else None)
     outputs = sim.get("outputs", [])
     if not isinstance(outputs, list) or not all(isinstance(o, str) for o in outputs):
         raise ScenarioError(
@@ -252,7 +257,16 @@ def apply_overrides(
         if unit not in sc.units:
             raise ScenarioError(f"--set {text!r}: unknown unit {unit!r} (units: {', '.join(sc.units)})")
         sc.parameters[unit][name] = value
+        set_shared(sc, unit, {name: value})
     return sc
+
+
+def set_shared(sc: Scenario, unit: str, values: dict[str, float | int]) -> None:
+    """``values`` of ``unit`` also to the units that share its parameter set and have them."""
+    for other in sc.shared.get(unit, ()):
+        for name, value in values.items():
+            if other != unit and name in sc.parameters[other]:
+                sc.parameters[other][name] = value
 
 
 def validate(sc: Scenario) -> None:

@@ -405,11 +405,14 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
                     bound.setdefault(b.get("source"), []).append(name)
         if not units:
             raise ScenarioError(f"{path}: SystemStructure.ssd has no Component")
+        shared: dict[str, tuple[str, ...]] = {}  # component -> those bound to its set with it
         for source, names in bound.items():  # a set bound to several components: each takes its own
+            if len(names) > 1:
+                shared.update({n: tuple(names) for n in names})
             data = _member(z, path, source, f"the parameter binding of {names[0]!r}")
             origin = f"{path}: {source}"
-            shared = _checked_shared(read_parameter_set(data, origin), {n: units[n] for n in names}, origin)
-            for n, values in shared.items():
+            split = _checked_shared(read_parameter_set(data, origin), {n: units[n] for n in names}, origin)
+            for n, values in split.items():
                 parameters[n].update(values)
         connections = []
         links = system.find(_q(SSD, "Connections"))
@@ -429,7 +432,10 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
             data = Path(ssv).read_bytes()
         except OSError as exc:
             raise ScenarioError(f"--ssv {name}={ssv}: cannot read {ssv}: {exc.strerror}") from None
-        parameters[name].update(_checked(read_parameter_set(data, str(ssv)), units[name], str(ssv)))
+        values = _checked(read_parameter_set(data, str(ssv)), units[name], str(ssv))
+        parameters[name].update(values)
+        for other in shared.get(name, ()):  # one value per parameter in a shared set
+            parameters[other].update({k: v for k, v in values.items() if k in parameters[other]})
     # the frame of the electric torque: which attitude port it feeds (the environment's is MX2..)
     frame = "equatorial" if any(c.target.endswith(".MX") for c in connections) else "body"
     return Scenario(
@@ -441,6 +447,7 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
         step=_seconds(path, step_el, "baseStepSize", "FixedStepAlgorithm", DEFAULT_STEP),
         frame=frame,
         source=path,
+        shared=shared,
         keys={
             "start": "DefaultExperiment startTime",
             "stop": "DefaultExperiment stopTime",

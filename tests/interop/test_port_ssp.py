@@ -11,11 +11,11 @@ from pathlib import Path
 import fmpy
 import numpy as np
 import pytest
-from lorentz_fmu.cosim import STATE_OUTPUTS, simulate
+from lorentz_fmu.cosim import STATE_OUTPUTS, coupling, simulate
 from lorentz_fmu.fmi import environment_torques as et
 from lorentz_fmu.fmi import lorentz_torque as lt
 from lorentz_fmu.fmi import rigid_body_attitude as rba
-from lorentz_fmu.scenario import ScenarioError
+from lorentz_fmu.scenario import ScenarioError, apply_overrides, load
 from lorentz_fmu.ssp import SHARED_SET, SSV, load_ssp, read_parameter_set, write_ssp
 from lxml import etree
 
@@ -152,3 +152,39 @@ def test_lorentz_fmu_simulate_runs_the_package(fmu_dir, tmp_path):
     header = out.read_text().splitlines()[0]
     assert '"environment.MX"' in header and '"torque.MX"' in header and '"attitude.wz"' in header
     assert len(out.read_text().splitlines()) == 1 + 11  # header, t = 0 and ten steps of 0.1 s
+
+
+def test_a_value_set_for_one_unit_of_the_shared_set_reaches_the_others(fmu_dir, tmp_path):
+    sc = apply_overrides(
+        load_ssp(fmu_dir / SSP, workdir=tmp_path / "x"), sets=["torque.a=7.1e6", "attitude.Iz=12.0"]
+    )
+    assert sc.parameters["torque"]["a"] == sc.parameters["environment"]["a"] == 7.1e6
+    assert sc.parameters["attitude"]["Iz"] == sc.parameters["environment"]["Iz"] == 12.0
+    assert "a" not in sc.parameters["attitude"] and "Iz" not in sc.parameters["torque"]
+    # the same through --ssv: a component's file, its shared values to every unit that has them
+    ssv = tmp_path / "e.ssv"
+    ssv.write_text(
+        f'<ssv:ParameterSet xmlns:ssv="{SSV}" version="1.0" name="e"><ssv:Parameters>'
+        '<ssv:Parameter name="h"><ssv:Real value="2.0"/></ssv:Parameter>'
+        '<ssv:Parameter name="k_eddy"><ssv:Real value="0.0"/></ssv:Parameter>'
+        "</ssv:Parameters></ssv:ParameterSet>"
+    )
+    sc = load_ssp(fmu_dir / SSP, {"environment": ssv}, workdir=tmp_path / "y")
+    assert sc.parameters["environment"]["h"] == sc.parameters["torque"]["h"] == 2.0
+    assert sc.parameters["environment"]["k_eddy"] == 0.0 and "k_eddy" not in sc.parameters["torque"]
+
+
+def test_a_toml_scenario_with_an_environment_unit_couples_it_to_the_second_port(fmu_dir, tmp_path):
+    toml = tmp_path / "three.toml"
+    toml.write_text(
+        '[simulation]\nstop = 1.0\nstep = 0.5\noutputs = ["environment.MX", "attitude.wz"]\n'
+        '[units.attitude]\nfmu = "RigidBodyAttitude"\n'
+        '[units.torque]\nfmu = "LorentzTorque"\n'
+        '[units.environment]\nfmu = "EnvironmentTorques"\n'
+    )
+    sc = load(toml, build_dir=fmu_dir)
+    assert sc.connections == coupling(environment="environment")
+    targets = {c.target for c in sc.connections}
+    assert {"attitude.MX", "attitude.MX2", "environment.q1", "torque.q1"} <= targets
+    res = simulate(**sc.run_kwargs())
+    assert (res["environment.MX"] != 0.0).any()
