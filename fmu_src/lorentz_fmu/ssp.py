@@ -96,7 +96,7 @@ def _num(x: float | int) -> str:
 
 
 def parameter_set(
-    name: str, variables: list[Var], values: Mapping[str, float | int] | None = None
+    name: str, variables: list[Var], values: Mapping[str, float | int | bool] | None = None
 ) -> ET.Element:
     """An ssv:ParameterSet of the variables' parameters (their start values, or ``values``), with units."""
     root = ET.Element(_q(SSV, "ParameterSet"), version="1.0", name=name)
@@ -107,7 +107,9 @@ def parameter_set(
             continue
         value = (values or {}).get(v.name, v.start)
         p = ET.SubElement(params, _q(SSV, "Parameter"), name=v.name)
-        if v.type == "Integer":
+        if v.type == "Boolean":
+            ET.SubElement(p, _q(SSV, "Boolean"), value="true" if value else "false")
+        elif v.type == "Integer":
             ET.SubElement(p, _q(SSV, "Integer"), value=str(int(value)))
         else:
             ET.SubElement(p, _q(SSV, "Real"), value=_num(float(value)), unit=v.unit)
@@ -182,13 +184,13 @@ def xml_bytes(el: ET.Element) -> bytes:
 
 
 def shared_values(
-    system: System, parameters: Mapping[str, Mapping[str, float | int]] | None = None
-) -> tuple[list[Var], dict[str, float | int]]:
+    system: System, parameters: Mapping[str, Mapping[str, float | int | bool]] | None = None
+) -> tuple[list[Var], dict[str, float | int | bool]]:
     """The one parameter set of a system with shared parameters: every component's parameters,
     each name once (in component order), and the values of ``parameters[component]``.
     ValueError if two components disagree about a shared parameter's default or value."""
     variables: dict[str, Var] = {}
-    values: dict[str, float | int] = {}
+    values: dict[str, float | int | bool] = {}
     given: dict[str, str] = {}  # parameter -> the component whose value was taken
     for _, table in system.components.values():
         for v in table:
@@ -221,7 +223,7 @@ def write_ssp(
     frame: str = "equatorial",
     step: float = DEFAULT_STEP,
     stop: float = DEFAULT_STOP,
-    parameters: Mapping[str, Mapping[str, float | int]] | None = None,
+    parameters: Mapping[str, Mapping[str, float | int | bool]] | None = None,
     system: str = SYSTEM,
 ) -> Path:
     """Write the SSP package of ``system`` (a key of SYSTEMS) from the FMUs in fmu_dir; returns
@@ -261,12 +263,17 @@ def _xml(data: bytes | str, origin: str, root_tag: str) -> ET.Element:
     return root
 
 
-def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict[str, float | int]:
-    """name -> value of an ssv:ParameterSet (Real and Integer parameters); ``origin`` names
-    the document in messages. Anything else (no SSV namespace, another type, a value that is
-    not a number) is a :class:`ScenarioError`."""
+# xs:boolean's four spellings (SSP 1.0 types ssv:Boolean's value as xs:boolean)
+XS_BOOLEAN = {"true": True, "1": True, "false": False, "0": False}
+_SSV_KINDS = ("Real", "Integer", "Boolean")
+
+
+def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict[str, float | int | bool]:
+    """name -> value of an ssv:ParameterSet (Real, Integer and Boolean parameters); ``origin``
+    names the document in messages. Anything else (no SSV namespace, another type, a value that
+    is not of its type: a Boolean is true, false, 1 or 0) is a :class:`ScenarioError`."""
     root = _xml(data, origin, _q(SSV, "ParameterSet"))
-    values: dict[str, float | int] = {}
+    values: dict[str, float | int | bool] = {}
     for p in root.iter(_q(SSV, "Parameter")):
         name = p.get("name")
         if not name:
@@ -274,15 +281,23 @@ def read_parameter_set(data: bytes | str, origin: str = "parameter set") -> dict
         if name in values:
             raise ScenarioError(f"{origin}: parameter {name!r} is given twice")
         kinds = [child for child in p if child.tag.startswith(f"{{{SSV}}}")]
-        if len(kinds) != 1 or kinds[0].tag not in (_q(SSV, "Real"), _q(SSV, "Integer")):
+        if len(kinds) != 1 or kinds[0].tag not in [_q(SSV, k) for k in _SSV_KINDS]:
             found = ", ".join(c.tag.rpartition("}")[2] for c in kinds) or "nothing"
             raise ScenarioError(
-                f"{origin}: parameter {name!r} holds {found}; the units take one Real or Integer value"
+                f"{origin}: parameter {name!r} holds {found}; "
+                "the units take one Real, Integer or Boolean value"
             )
         kind = kinds[0].tag.rpartition("}")[2]
         text = kinds[0].get("value")
         if text is None:
             raise ScenarioError(f"{origin}: parameter {name!r}: the {kind} element has no value attribute")
+        if kind == "Boolean":
+            if text.strip() not in XS_BOOLEAN:
+                raise ScenarioError(
+                    f"{origin}: parameter {name!r} = {text!r} is not a Boolean value (true, false, 1 or 0)"
+                )
+            values[name] = XS_BOOLEAN[text.strip()]
+            continue
         try:
             values[name] = float(text) if kind == "Real" else int(text)
         except ValueError:
@@ -301,19 +316,19 @@ def _parameter_types(fmu: Path, origin: str) -> dict[str, str]:
     return {v.name: v.type for v in variables if v.causality == "parameter"}
 
 
-def _checked(values: dict[str, float | int], fmu: Path, origin: str) -> dict[str, float | int]:
+def _checked(values: dict[str, float | int | bool], fmu: Path, origin: str) -> dict[str, float | int | bool]:
     """The values of a parameter set, each checked to be a parameter of that type in the FMU."""
     return _checked_shared(values, {"": fmu}, origin)[""]
 
 
 def _checked_shared(
-    values: dict[str, float | int], fmus: Mapping[str, Path], origin: str
-) -> dict[str, dict[str, float | int]]:
+    values: dict[str, float | int | bool], fmus: Mapping[str, Path], origin: str
+) -> dict[str, dict[str, float | int | bool]]:
     """component -> the values of a parameter set bound to several components that are its
     parameters. Each value must be a parameter of that type in at least one of them."""
     types = {name: _parameter_types(fmu, origin) for name, fmu in fmus.items()}
-    kind_of = {int: "Integer", float: "Real"}
-    out: dict[str, dict[str, float | int]] = {name: {} for name in fmus}
+    kind_of = {bool: "Boolean", int: "Integer", float: "Real"}
+    out: dict[str, dict[str, float | int | bool]] = {name: {} for name in fmus}
     for key, value in values.items():
         kind = kind_of[type(value)]
         having = [name for name in fmus if key in types[name]]

@@ -15,7 +15,9 @@
 #include "vars_LorentzTorque.h"
 #include "vars_RigidBodyAttitude.h"
 
-static const char *const KIND_NAMES[] = {"?", "LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft", "no-op"};
+static const char *const KIND_NAMES[] = {"?",     "LorentzTorque",     "RigidBodyAttitude", "ChargedSpacecraft",
+                                         "no-op", "EnvironmentTorques"};
+#define N_KINDS ((uint32_t)(sizeof KIND_NAMES / sizeof *KIND_NAMES))
 
 static const char *mode_name(fmu_mode_t m)
 {
@@ -72,10 +74,11 @@ int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int i
     return 1;
 }
 
-static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
+int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
 {
     int errors = 0;
     for (int k = base; k < base + n; ++k) {
+        if (vars[k].type == FMU_BOOLEAN) continue; /* no range: 0 or 1, kept so by fmi2SetBoolean */
         int integer = vars[k].type == FMU_INTEGER;
         errors += fmu_check_range(c, vars, k, integer ? (double)s->i[k] : s->r[k], integer);
     }
@@ -122,9 +125,15 @@ static int sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int sky)
 
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky)
 {
-    int errors = check_table_range(c, vars, s, base, LT_N_FIRST) + check_table_range(c, vars, s, sky, SKY_N);
-    double a = s->r[base + LT_a], e = s->r[base + LT_e];
-    if (!errors && a * (1.0 - e) < R_EARTH) {
+    int errors = fmu_check_table_range(c, vars, s, base, LT_N_FIRST) + fmu_check_table_range(c, vars, s, sky, SKY_N);
+    return errors ? errors : orbit_sky_parameter_errors(c, s, base + LT_a, base + LT_e, sky);
+}
+
+int orbit_sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int a_vr, int e_vr, int sky)
+{
+    int errors = 0;
+    double a = s->r[a_vr], e = s->r[e_vr];
+    if (a * (1.0 - e) < R_EARTH) {
         char ra[PY_REPR_SIZE], re[PY_REPR_SIZE];
         fmu_log(c, fmi2Error,
                 "parameters a = %s m and e = %s put the perigee a(1 - e) = %.1f m below the Earth's equatorial "
@@ -138,7 +147,7 @@ int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_s
 
 int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base)
 {
-    int errors = check_table_range(c, vars, s, base, RBA_N_PARAMETERS);
+    int errors = fmu_check_table_range(c, vars, s, base, RBA_N_PARAMETERS);
     const double *I = &s->r[base + RBA_Ix];
     static const char *const names[3] = {"Ix", "Iy", "Iz"};
     if (!errors) {
@@ -456,7 +465,7 @@ fmi2Status fmi2Reset(fmi2Component comp)
 
 /* ---- variables ------------------------------------------------------------------------ */
 
-static const char *type_name(int t) { return t == FMU_REAL ? "Real" : "Integer"; }
+static const char *type_name(int t) { return t == FMU_REAL ? "Real" : t == FMU_INTEGER ? "Integer" : "Boolean"; }
 
 /* All value references valid and of type `type`? Logs the first bad one. */
 static int check_vrs(fmu_t *c, const char *fn, const fmi2ValueReference vr[], size_t nvr, int type)
@@ -473,8 +482,8 @@ static int check_vrs(fmu_t *c, const char *fn, const fmi2ValueReference vr[], si
         }
         const fmu_var_t *v = &UNIT->vars[vr[k]];
         if (v->type != type) {
-            fmu_log(c, fmi2Error, "%s: value reference %u (%s) is an %s variable, not %s", fn, vr[k], v->name,
-                    type_name(v->type), type_name(type));
+            fmu_log(c, fmi2Error, "%s: value reference %u (%s) is a%s %s variable, not %s", fn, vr[k], v->name,
+                    v->type == FMU_INTEGER ? "n" : "", type_name(v->type), type_name(type));
             return 0;
         }
     }
@@ -579,10 +588,13 @@ static fmi2Status no_such_type(fmu_t *c, const char *fn, size_t nvr, const fmi2V
 
 fmi2Status fmi2GetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2Boolean value[])
 {
-    (void)value;
-    CHECK_INSTANCE(comp);
-    return no_such_type(comp, "fmi2GetBoolean", nvr, vr);
+    fmu_t *c = comp;
+    CHECK_INSTANCE(c);
+    if (!getter_ok(c, "fmi2GetBoolean", vr, nvr, value, FMU_BOOLEAN)) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) value[k] = c->s.i[vr[k]] ? fmi2True : fmi2False;
+    return fmi2OK;
 }
+
 fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, fmi2String value[])
 {
     (void)value;
@@ -591,9 +603,15 @@ fmi2Status fmi2GetString(fmi2Component comp, const fmi2ValueReference vr[], size
 }
 fmi2Status fmi2SetBoolean(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2Boolean value[])
 {
-    (void)value;
-    CHECK_INSTANCE(comp);
-    return no_such_type(comp, "fmi2SetBoolean", nvr, vr);
+    fmu_t *c = comp;
+    CHECK_INSTANCE(c);
+    if (!setter_ok(c, "fmi2SetBoolean", vr, nvr, value, FMU_BOOLEAN)) return fmi2Error;
+    for (size_t k = 0; k < nvr; ++k) {
+        /* any non-zero fmi2Boolean is true, as in C (and pythonfmu's bool()): stored as 1 */
+        c->s.i[vr[k]] = value[k] != fmi2False;
+        UNIT->changed(c, (int)vr[k]);
+    }
+    return fmi2OK;
 }
 fmi2Status fmi2SetString(fmi2Component comp, const fmi2ValueReference vr[], size_t nvr, const fmi2String value[])
 {
@@ -631,7 +649,7 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     }
     if (s->kind != UNIT->kind) {
         fmu_log(c, fmi2Error, "%s: the state belongs to a %s unit, not to %s; nothing was applied", fn,
-                s->kind < 5 ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
+                s->kind < N_KINDS ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
         return 0;
     }
     if (s->version != FMU_STATE_VERSION || s->size != sizeof *s) {
@@ -650,6 +668,8 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     int ok = isfinite(s->t) && isfinite(s->h) && s->h >= 0.0 && s->steps >= 0 &&
              (s->initialized == 0 || s->initialized == 1) && (s->warned_norm == 0 || s->warned_norm == 1);
     for (int k = UNIT->nvars; k < FMU_MAX_VARS; ++k) ok = ok && s->r[k] == 0.0 && s->i[k] == 0;
+    for (int k = 0; k < UNIT->nvars; ++k)
+        if (UNIT->vars[k].type == FMU_BOOLEAN) ok = ok && (s->i[k] == 0 || s->i[k] == 1);
     for (int k = 0; k < UNIT->nvars; ++k)
         if (UNIT->vars[k].causality == FMU_OUTPUT) ok = ok && isfinite(s->r[k]);
     if (s->initialized && UNIT->integrates) {

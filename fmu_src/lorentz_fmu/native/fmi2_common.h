@@ -14,15 +14,21 @@
 #define FMU_STATE_MAGIC 0x534e5a4cu /* "LZNS" */
 #define FMU_STATE_VERSION 2u /* 2: the torque units' sky parameters (issue 12) */
 
-enum { FMU_REAL = 0, FMU_INTEGER = 1 };
+enum { FMU_REAL = 0, FMU_INTEGER = 1, FMU_BOOLEAN = 2 };
 enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
 /* Unit kinds, tagged into every FMU state. */
-enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACECRAFT = 3, KIND_NOOP = 4 };
+enum {
+    KIND_LORENTZ_TORQUE = 1,
+    KIND_RIGID_BODY_ATTITUDE = 2,
+    KIND_CHARGED_SPACECRAFT = 3,
+    KIND_NOOP = 4,
+    KIND_ENVIRONMENT_TORQUES = 5
+};
 
 /* One variable of a unit's table (generated from the Python tables by native_build.py). */
 typedef struct {
     const char *name;
-    int type;      /* FMU_REAL or FMU_INTEGER */
+    int type;      /* FMU_REAL, FMU_INTEGER or FMU_BOOLEAN */
     int causality; /* FMU_PARAMETER ... FMU_LOCAL */
     double start;
     int has_min, open_min;
@@ -39,7 +45,7 @@ typedef struct {
     uint32_t magic, kind, version, size;
     uint64_t checksum; /* FNV-1a of the bytes with this field zero (serialized states) */
     double r[FMU_MAX_VARS];  /* Real variables by value reference (outputs: last valid values) */
-    int32_t i[FMU_MAX_VARS]; /* Integer variables by value reference */
+    int32_t i[FMU_MAX_VARS]; /* Integer and Boolean (0 or 1) variables by value reference */
     double t;                /* s, the unit's time */
     double y[8];             /* integrator state q1..q4, wx, wy, wz */
     double h;                /* s, carried integrator step (0: let the integrator choose) */
@@ -108,6 +114,11 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
     ;
 /* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
+/* check_range() of each of the n variables from value reference base on, logged; the count. */
+int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n);
+/* After valid ranges: the perigee a(1 - e) (a, e at a_vr, e_vr) above the Earth and the sky
+ * parameters jd0, field_model, nmax, orbit_model (from sky on) consistent; logged, the count. */
+int orbit_sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int a_vr, int e_vr, int sky);
 /* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base;
  * the torque unit's jd0, field_model, nmax, orbit_model (appended to its table) at sky. */
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky);
