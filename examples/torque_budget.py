@@ -167,7 +167,7 @@ def secular_effects(
     # name -> (units, connections, parameters, the source's torque in N)
     cases: dict[str, tuple[dict, list[Connection], dict, str]] = {}
     for k in TORQUES:
-        switches = {s: int(s == SWITCH_OF[k]) for s in SWITCHES}
+        switches = {s: s == SWITCH_OF[k] for s in SWITCHES}
         units = {"attitude": fmu["RigidBodyAttitude"], "environment": fmu["EnvironmentTorques"]}
         links = coupling(torque=None, environment="environment")
         cases[NAMES[k]] = (units, links, {"environment": {**sky, **switches}}, "environment.M")

@@ -34,7 +34,8 @@ def test_every_connected_source_gets_a_rate_input(attitude_fmu, torque_fmu):
                 assert list(ramp.rates.names) == ["dMXdt", "dMYdt", "dMZdt", "dMX2dt", "dMY2dt", "dMZ2dt"]
 
 
-@pytest.mark.parametrize("model", [1, 2])
+# the charge-moment model in the slow set (4 s): the default run checks the report's model
+@pytest.mark.parametrize("model", [1, pytest.param(2, marks=pytest.mark.slow)])
 def test_two_torque_units_on_both_ports_equal_one_with_the_summed_charge(attitude_fmu, torque_fmu, model):
     free = monolithic(model, 0.0)
     reference = monolithic(model, Q1 + Q2)
