@@ -106,6 +106,7 @@ def orbit_budget(
         parameters=parameters,
         outputs=outputs,
         scheme="predictor-corrector",
+        engine="auto",  # the C loop when every unit is native
     )
     magnitude = {NAMES[k]: _magnitude(res, f"environment.M{k}") for k in TORQUES}
     magnitude[LORENTZ[1]] = _magnitude(res, "torque.M")
@@ -253,7 +254,8 @@ def plot_budget(budget: Mapping[str, dict], path: str | Path) -> None:
 
 
 def plot_secular(secular: Mapping[str, dict], path: str | Path) -> None:
-    """The spin axis's drift and the spin-rate change of each torque alone over the day."""
+    """The spin axis's drift and the spin-rate change (a 10-minute running mean) of each torque
+    alone over the day."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -263,9 +265,12 @@ def plot_secular(secular: Mapping[str, dict], path: str | Path) -> None:
     for name, s in secular.items():
         hours = s["time"] / 3600.0
         axes[0].semilogy(hours[1:], np.maximum(s["drift_deg"][1:], 1e-12), lw=0.9, label=name)
-        axes[1].plot(hours, s["spin_rate_change"], lw=0.9, label=name)
+        # a 10-minute running mean: gravity gradient's (Ix - Iy) part swings |H| at twice the spin
+        width = max(1, min(len(hours), round(600.0 / (s["time"][1] - s["time"][0]))))
+        mean = np.convolve(s["spin_rate_change"], np.ones(width) / width, mode="valid")
+        axes[1].plot(hours[width - 1 :], mean, lw=0.9, label=name)
     axes[0].set_ylabel("spin-axis drift [deg]")
-    axes[1].set_ylabel("Δ|H| / Iz [rad/s]")
+    axes[1].set_ylabel("Δ|H| / Iz [rad/s], 10-min mean")
     axes[1].set_xlabel(f"hours after {EPOCH}")
     axes[1].set_yscale("symlog", linthresh=1e-9)
     axes[0].set_title("Each torque alone, reference drum (wz = 3.56 rad/s)")
@@ -283,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
         "--native", action="store_true", help="native attitude and torque units (and environment if built)"
     )
     p.add_argument("--day", type=float, default=86400.0, help="horizon of the secular runs [s]")
-    p.add_argument("--step", type=float, default=5.0, help="communication step of the secular runs [s]")
+    p.add_argument("--step", type=float, default=1.0, help="communication step of the secular runs [s]")
     p.add_argument("--plot-dir", default=None, help="write torque_budget.png and torque_budget_day.png here")
     p.add_argument("--build-dir", default="build")
     args = p.parse_args(argv)
