@@ -5,6 +5,7 @@ inputs, non-finite results and dates outside IGRF-14; the modelDescription, fmpy
 own sources; FMU states; the native engine with the three units (torque, environment, attitude)."""
 
 import math
+import re
 import shutil
 import subprocess
 import zipfile
@@ -179,7 +180,7 @@ def test_bad_inputs_results_and_dates_give_the_python_units_statuses_and_message
 # --- the FMU itself -------------------------------------------------------------------------------
 
 
-def test_variables_validator_and_sources(native_environment, environment_fmu, tmp_path):
+def test_variables_validator_and_sources(native_environment, environment_fmu):
     assert variables_xml(native_environment) == variables_xml(environment_fmu)
     assert validate_fmu(str(native_environment)) == []
     md = read_model_description(str(native_environment))
@@ -188,14 +189,16 @@ def test_variables_validator_and_sources(native_environment, environment_fmu, tm
     assert not any(n.endswith(".py") for n in names)  # no Python inside
     sources = md.buildConfigurations[0].sourceFileSets[0].sourceFiles
     assert {"environment.c", "environment_physics.c"} <= set(sources)
-    # the listed sources are enough to build the unit (an importer on another platform does this)
-    zipfile.ZipFile(native_environment).extractall(tmp_path / "x")
-    src = tmp_path / "x" / "sources"
-    cc = shutil.which("cc") or shutil.which("gcc")
-    so = tmp_path / "copy.so"
-    cmd = [cc, "-O0", "-fPIC", "-shared", "-std=c99", "-Wall", "-Werror", f"-I{src}"]
-    subprocess.run([*cmd, "-o", str(so), *(str(src / f) for f in sources), "-lm"], check=True)
-    assert so.stat().st_size > 0
+    # the listed sources are the ones the builder compiled the binary from (an importer on another
+    # platform compiles them: the slow test_native_host case does it with fmpy and cmake), and
+    # every header they include is there
+    unit = next(u for u in UNITS if u.model_identifier == "EnvironmentTorques")
+    assert list(sources) == list(unit.sources)
+    with zipfile.ZipFile(native_environment) as z:
+        for name in (n for n in z.namelist() if n.startswith("sources/") and n.endswith((".c", ".h"))):
+            text = z.read(name).decode()
+            included = re.findall(r'^#include "([^"]+)"', text, flags=re.MULTILINE)
+            assert all(f"sources/{h}" in names for h in included), (name, included)
 
 
 def test_states_roll_back_and_foreign_states_are_refused(native_environment, native_torque):
