@@ -204,9 +204,9 @@ def shared_values(
             raise ValueError(
                 f"parameters given for unknown component {name!r} (components: {list(system.components)})"
             )
-        table = {v.name for v in system.components[name][1] if v.causality == "parameter"}
+        own = {v.name for v in system.components[name][1] if v.causality == "parameter"}
         for k, x in vals.items():
-            if k not in table:
+            if k not in own:
                 raise ValueError(f"component {name!r} has no parameter {k!r}")
             if k in values and values[k] != x:
                 raise ValueError(
@@ -416,8 +416,8 @@ def _read_ssp(path: Path, overrides: Mapping[str, str | Path], workdir: Path) ->
                 raise ScenarioError(f"{path}: cannot extract {source!r}: {exc}") from None
             parameters[name] = {}
             for b in comp.iter(_q(SSD, "ParameterBinding")):
-                if b.get("source"):
-                    bound.setdefault(b.get("source"), []).append(name)
+                if set_file := b.get("source"):
+                    bound.setdefault(set_file, []).append(name)
         if not units:
             raise ScenarioError(f"{path}: SystemStructure.ssd has no Component")
         shared: dict[str, tuple[str, ...]] = {}  # component -> those bound to its set with it
