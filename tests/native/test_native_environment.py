@@ -16,14 +16,15 @@ from c_hosting import compile_c
 from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
+from lorentz_fmu import api
 from lorentz_fmu.cosim import STATE_OUTPUTS, Connection, coupling, simulate
-from lorentz_fmu.cosim.engines.native import simulate_native
+from lorentz_fmu.cosim.engines.native import is_native_fmu, simulate_native
 from lorentz_fmu.cosim.instance import DISCARD, ERROR, OK, WARNING, FmuInstance
 from lorentz_fmu.fmi import environment_torques as et
 from lorentz_fmu.native_build import UNITS
 from lorentz_fmu.physics import igrf
 from lorentz_fmu.physics.environment_unit import SWITCHES
-from test_native_agreement import assert_agree, random_torque_inputs, random_torque_parameters
+from test_native_agreement import assert_agree, random_torque_inputs, random_torque_parameters, run_torque
 from test_native_interface import variables_xml
 
 HERE = Path(__file__).resolve().parent
@@ -35,6 +36,7 @@ JD_FIRST, JD_LAST = igrf.load_coefficients().jds[0], igrf.load_coefficients().jd
 # sum() of the five torques is compensated.
 AGREEMENT_REL_TOL = 1e-12  # 1, of each output's largest magnitude over the run
 COUPLED_REL_TOL = 1e-12  # 1, of each recorded column's largest magnitude
+LIBCOSIM_REL_TOL = 1e-10  # 1, of each column's largest magnitude: same algorithm, round-off only
 
 
 def switch_value(name: str, on: bool):
@@ -59,18 +61,6 @@ def random_environment_parameters(rng: np.random.Generator, field_model: int, or
     return p
 
 
-def run_environment(fmu, params, input_seq, times) -> np.ndarray:
-    rows = []
-    with FmuInstance(fmu, "environment") as u:
-        u.initialize(float(times[0]), values=params)
-        for k, inputs in enumerate(input_seq):
-            u.set(inputs)
-            rows.append(u.get(OUTPUTS))  # direct feedthrough, at times[k]
-            assert u.do_step(float(times[k]), float(times[k + 1] - times[k])) == OK
-            rows.append(u.get(OUTPUTS))  # at times[k + 1], same inputs
-    return np.array(rows)
-
-
 @pytest.mark.parametrize(("field_model", "orbit_model"), [(1, 1), (2, 2), (3, 1)])
 def test_environment_unit_matches_python_for_random_parameters_and_inputs(
     field_model, orbit_model, native_environment, environment_fmu
@@ -81,8 +71,8 @@ def test_environment_unit_matches_python_for_random_parameters_and_inputs(
         params = random_environment_parameters(rng, field_model, orbit_model)
         times = np.concatenate([[0.0], np.cumsum(rng.uniform(1.0, 7200.0, size=8))])
         inputs = [random_torque_inputs(rng) for _ in range(len(times) - 1)]
-        native = run_environment(native_environment, params, inputs, times)
-        python = run_environment(environment_fmu, params, inputs, times)
+        native = run_torque(native_environment, params, inputs, times, OUTPUTS)
+        python = run_torque(environment_fmu, params, inputs, times, OUTPUTS)
         assert_agree(native, python, OUTPUTS)
         lit += list(python[:, OUTPUTS.index("illumination")])
     assert {0.0, 1.0} <= set(lit)  # the shadow and the Sun's side both compared
@@ -297,20 +287,70 @@ def test_native_engine_runs_torque_environment_attitude_bit_identically(
     assert np.abs(native["attitude.wz"][-1] - alone["attitude.wz"][-1]) > 1e-7  # rad/s
 
 
-def test_three_native_units_agree_with_the_three_pythonfmu_units(
-    native_torque, native_environment, native_attitude, torque_fmu, environment_fmu, attitude_fmu
-):
-    kw = dict(stop=10.0, step=0.1, outputs=THREE_OUTPUTS, parameters={"torque": {"Q": 1.0}})
-    native = simulate(
-        {"attitude": native_attitude, "torque": native_torque, "environment": native_environment},
-        three_units(),
-        **kw,
-    )
-    python = simulate(
-        {"attitude": attitude_fmu, "torque": torque_fmu, "environment": environment_fmu}, three_units(), **kw
-    )
+SCENARIO = """
+[simulation]
+stop = 10.0
+step = 0.1
+outputs = [{outputs}]
+
+[units.attitude]
+fmu = "RigidBodyAttitude"
+
+[units.torque]
+fmu = "LorentzTorque"
+parameters = {{ Q = 1.0, jd0 = "2026-12-13T00:00:00Z", field_model = 2 }}
+
+[units.environment]
+fmu = "EnvironmentTorques"
+parameters = {{ jd0 = "2026-12-13T00:00:00Z", field_model = 2, aerodynamic = false }}
+{connections}
+"""
+
+
+def test_a_three_unit_scenario_runs_natively_as_with_the_pythonfmu_units(tmp_path, fmu_dir, native_dir):
+    # a scenario file through the API, as `lorentz-fmu simulate [--native]` runs it: the
+    # pythonfmu units under the Python master, then the native ones under the native engine
+    links = "".join(f'[[connections]]\nfrom = "{c.source}"\nto = "{c.target}"\n' for c in three_units())
+    path = tmp_path / "three.toml"
+    path.write_text(SCENARIO.format(outputs=", ".join(f'"{o}"' for o in THREE_OUTPUTS), connections=links))
+    build = tmp_path / "build"
+    shutil.copytree(fmu_dir, build)
+    shutil.copytree(native_dir, build / "native")
+    python = api.run_scenario(path, build_dir=build, engine="python")
+    native = api.run_scenario(path, build_dir=build, native=True, engine="native")
+    assert python.dtype.names == native.dtype.names and len(native) == 101
     a = np.column_stack([native[c] for c in native.dtype.names])
     b = np.column_stack([python[c] for c in python.dtype.names])
     rel = (np.abs(a - b).max(axis=0) / np.abs(b).max(axis=0)).max()
     print(f"largest relative difference {rel:.2e}")
     assert rel <= COUPLED_REL_TOL
+    assert np.abs(native["environment.MX"]).max() > 1e-6  # N.m: the environment torque acted
+
+
+def test_libcosim_runs_the_three_unit_package_with_native_units(native_dir, tmp_path):
+    # ChargedSpacecraftEnvironment.ssp written from the native FMUs, in an engine no one here
+    # wrote, against our Jacobi master holding its inputs as libcosim does
+    pytest.importorskip("libcosimpy")
+    from lorentz_fmu.cosim.engines.libcosim import simulate_libcosim
+    from lorentz_fmu.ssp import load_ssp, write_ssp
+
+    stop, step = 10.0, 0.1
+    package = write_ssp(native_dir, tmp_path / "three.ssp", step=step, system="ChargedSpacecraftEnvironment")
+    lc = simulate_libcosim(package, stop, step, THREE_OUTPUTS)
+    sc = load_ssp(package, workdir=tmp_path / "x")
+    assert sorted(sc.units) == ["attitude", "environment", "torque"]
+    assert all(is_native_fmu(p) for p in sc.units.values())  # the package holds the native units
+    ours = simulate(
+        sc.units,
+        sc.connections,
+        stop=stop,
+        step=step,
+        parameters=sc.parameters,
+        outputs=THREE_OUTPUTS,
+        algorithm="jacobi",
+        scheme="hold",
+    )
+    assert len(lc) == len(ours) == round(stop / step) + 1
+    for c in THREE_OUTPUTS:
+        scale = np.abs(ours[c]).max()
+        assert scale > 0.0 and np.abs(lc[c] - ours[c]).max() <= LIBCOSIM_REL_TOL * scale, c
