@@ -297,6 +297,7 @@ def main(argv: list[str] | None = None) -> int:
     secular = secular_effects(args.day, args.step, build_dir=args.build_dir, native=args.native)
     print(markdown_tables(budget, charges, secular))
     if args.plot_dir:
+        Path(args.plot_dir).mkdir(parents=True, exist_ok=True)
         plot_budget(budget, Path(args.plot_dir) / "torque_budget.png")
         plot_secular(secular, Path(args.plot_dir) / "torque_budget_day.png")
     return 0
