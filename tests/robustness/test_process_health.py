@@ -78,6 +78,8 @@ else:
 
 for k in range(200):  # warm-up: caches, first-call allocations
     cycle()
+    if k % 100 == 99:  # the measured loop's cadence: the allocator's high-water mark is reached here
+        gc.collect()
 r0, p0 = rss(), len(sys.path)
 blocks = []
 for k in range(cycles):
