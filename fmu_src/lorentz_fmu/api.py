@@ -39,7 +39,7 @@ from .cosim import (
 from .cosim import simulate as _simulate
 from .derived import finish, is_derived, recorded_outputs
 from .fmi import MODEL_IDENTIFIERS as PYTHON_MODELS
-from .scenario import NATIVE_SUBDIR, Scenario, ScenarioError, apply_overrides, validate
+from .scenario import NATIVE_SUBDIR, Scenario, ScenarioError, apply_overrides, set_shared, validate
 
 __all__ = [
     "ALGORITHMS",
@@ -236,6 +236,7 @@ def apply_start_values(sc: Scenario, start_values: StartValues | None) -> Scenar
         raise ScenarioError(str(exc)) from None
     for name, table in values.items():
         sc.parameters.setdefault(name, {}).update(table)
+        set_shared(sc, name, table)  # an SSP package's shared set: to every unit that has it
     return sc
 
 

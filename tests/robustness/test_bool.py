@@ -393,9 +393,13 @@ def test_ssv_booleans_are_written_and_read(probes):
 def flag_ssp(monkeypatch, fmu: Path, out: Path, values: dict) -> Path:
     """An SSP package of one FlagProbe component "p" with a parameter set of ``values``,
     written by ssp.py's own writers (its component table pointed at the probe)."""
-    monkeypatch.setattr(ssp, "COMPONENTS", {"p": ("FlagProbe", fp.VARIABLES)})
+    # a system of its own (ssp.SYSTEMS, since wip-port: systems by name)
+    monkeypatch.setitem(
+        ssp.SYSTEMS, "Flags", ssp.System("Flags", "FlagProbe", {"p": ("FlagProbe", fp.VARIABLES)})
+    )
     with zipfile.ZipFile(out, "w") as z:
-        z.writestr("SystemStructure.ssd", ssp.xml_bytes(ssp.system_structure([], step=0.1, stop=0.2)))
+        ssd = ssp.system_structure([], step=0.1, stop=0.2, system="Flags")
+        z.writestr("SystemStructure.ssd", ssp.xml_bytes(ssd))
         z.write(fmu, "resources/FlagProbe.fmu")
         z.writestr("resources/p.ssv", ssp.xml_bytes(ssp.parameter_set("p", fp.VARIABLES, values)))
     return out

@@ -17,7 +17,13 @@
 enum { FMU_REAL = 0, FMU_INTEGER = 1, FMU_BOOLEAN = 2 };
 enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
 /* Unit kinds, tagged into every FMU state. */
-enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACECRAFT = 3, KIND_NOOP = 4 };
+enum {
+    KIND_LORENTZ_TORQUE = 1,
+    KIND_RIGID_BODY_ATTITUDE = 2,
+    KIND_CHARGED_SPACECRAFT = 3,
+    KIND_NOOP = 4,
+    KIND_ENVIRONMENT_TORQUES = 5
+};
 
 /* One variable of a unit's table (generated from the Python tables by native_build.py). */
 typedef struct {
@@ -108,6 +114,11 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
     ;
 /* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
+/* check_range() of each of the n variables from value reference base on, logged; the count. */
+int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n);
+/* After valid ranges: the perigee a(1 - e) (a, e at a_vr, e_vr) above the Earth and the sky
+ * parameters jd0, field_model, nmax, orbit_model (from sky on) consistent; logged, the count. */
+int orbit_sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int a_vr, int e_vr, int sky);
 /* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base;
  * the torque unit's jd0, field_model, nmax, orbit_model (appended to its table) at sky. */
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky);
@@ -120,6 +131,19 @@ int torque_date_ok(const torque_params_t *p, double t, char *why, size_t n);
 /* For check_experiment: the dates of the start and stop time (field_model 2), sky parameters at
  * sky in c->s; logged with fmi2Error. */
 int torque_experiment_errors(fmu_t *c, int sky);
+/* Direct-feedthrough units on the attitude inputs q1..q4 (value references from q_vr on) and wx..wz
+ * (from w_vr on), as fmi/feedthrough.py: LorentzTorque and EnvironmentTorques. */
+/* 1 with the reason into why if the inputs cannot give a torque (feedthrough.input_problem), else 0
+ * and why "". */
+int feedthrough_input_problem(const fmu_state_t *s, int q_vr, int w_vr, char *why, size_t n);
+/* The outputs keep their last valid values: why is logged (Warning) when it is a new reason, and kept
+ * in c->input_error for the next doStep. */
+void feedthrough_reject(fmu_t *c, const char *why);
+/* Logs once per instance (Warning) that the input quaternion q is off unit norm; it is normalized. */
+void feedthrough_warn_norm(fmu_t *c, const double q[4]);
+/* doStep after the unit's refresh(): Discard for bad inputs or the reason the outputs could not be
+ * had, or for a step ending at a date IGRF-14 does not cover; else OK. */
+fmi2Status feedthrough_do_step(fmu_t *c, int q_vr, int w_vr, double t, double h);
 /* Outputs q1..T_rot (11 values) of the rigid body from s, parameters at base. */
 void rigid_body_outputs(const fmu_state_t *s, int base, double out[11]);
 /* Initial state y from the parameters at base; logs if q0 is not normalized. */

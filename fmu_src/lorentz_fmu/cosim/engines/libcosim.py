@@ -39,11 +39,16 @@ def simulate_libcosim(
     if isinstance(output_every, bool) or not isinstance(output_every, int) or output_every < 1:
         raise ValueError(f"output_every = {output_every!r} must be a whole number of steps, at least 1")
     check_result_size(0.0, stop, step, len(outputs), output_every)
-    log_output_level(CosimLogLevel.WARNING)
     step_ns = round(step * 1e9)  # libcosim counts time in integer nanoseconds
     if step_ns <= 0 or abs(step_ns * 1e-9 - step) > 1e-15 * max(1.0, step):
         raise ValueError(f"step = {step!r} s is not a whole number of nanoseconds")
-    execution = CosimExecution.from_ssp_file(str(ssp), step_size=step_ns)
+    # A parameter set bound to several components (ChargedSpacecraftEnvironment.ssp) holds
+    # names each unit lacks; libcosim ignores them, as SSP allows, with one warning per name.
+    log_output_level(CosimLogLevel.ERROR)
+    try:
+        execution = CosimExecution.from_ssp_file(str(ssp), step_size=step_ns)
+    finally:
+        log_output_level(CosimLogLevel.WARNING)
     observer = CosimObserver.create_last_value()
     execution.add_observer(observer)
     # libcosim initializes inside its first step, after which the last-value observer holds
