@@ -7,5 +7,9 @@ physics bundled in ``resources/``, never a ``lorentz_fmu`` installed on the host
 
 # The pythonfmu units: model identifier -> slave module of this package. `lorentz-fmu build`
 # builds each; scenarios name them. The native build adds ChargedSpacecraft.
-SLAVE_MODULES = {"LorentzTorque": "lorentz_torque", "RigidBodyAttitude": "rigid_body_attitude"}
+SLAVE_MODULES = {
+    "LorentzTorque": "lorentz_torque",
+    "RigidBodyAttitude": "rigid_body_attitude",
+    "ChargeController": "charge_controller",
+}
 MODEL_IDENTIFIERS = tuple(SLAVE_MODULES)

@@ -15,7 +15,13 @@ from ..physics.constants import R_EARTH
 from ..physics.epoch import SECONDS_PER_DAY
 from ..physics.igrf import check_jd, load_coefficients
 from ..physics.reference import PERIOD, TORQUE, TorqueParameters
-from ..physics.torque_unit import ATTITUDE_OUTPUTS, ORBIT_OUTPUTS, OUTPUTS, TorqueUnitModel
+from ..physics.torque_unit import (
+    ATTITUDE_OUTPUTS,
+    CHARGE_OUTPUTS,
+    ORBIT_OUTPUTS,
+    OUTPUTS,
+    TorqueUnitModel,
+)
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
 from .variables import Var, check_range, inp, out, param, register
 
@@ -28,7 +34,9 @@ _ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu", "orbit_model")
 _FIELD = (*_ORBIT, "beta_m", "eta_m0", "B0", "omega_earth", "jd0", "field_model", "nmax")
 _Q = ("q1", "q2", "q3", "q4")
 _W = ("wx", "wy", "wz")
-_TORQUE_INIT = (*_FIELD, "Q", "d", "h", "torque_model", "cx", "cy", "cz", *_Q, *_W)
+_SHAPE = (*_FIELD, "d", "h", "torque_model", "cx", "cy", "cz")
+_TORQUE_INIT = (*_FIELD, "Q", "d", "h", "torque_model", "cx", "cy", "cz", *_Q, *_W, "Q_in")
+_MQ_INIT = (*_SHAPE, *_Q, *_W)  # the torque per coulomb: not the charge
 _PI = math.pi
 
 # Registration order fixes the value references (index in this list): keep it, append only.
@@ -68,12 +76,12 @@ VARIABLES: list[Var] = [
     inp("wy", "rad/s", 0.0, "Body angular rate about body y"),
     inp("wz", "rad/s", 0.0, "Body angular rate about body z"),
     # (W x v)_x has no W_x: each body component skips its own rate (both models).
-    out("Mx", "N.m", "Electric torque, body x", (*_Q, "wy", "wz"), _TORQUE_INIT),
-    out("My", "N.m", "Electric torque, body y", (*_Q, "wx", "wz"), _TORQUE_INIT),
-    out("Mz", "N.m", "Electric torque, body z", (*_Q, "wx", "wy"), _TORQUE_INIT),
-    out("MX", "N.m", "Electric torque in N, X", (*_Q, *_W), _TORQUE_INIT),
-    out("MY", "N.m", "Electric torque in N, Y", (*_Q, *_W), _TORQUE_INIT),
-    out("MZ", "N.m", "Electric torque in N, Z", (*_Q, *_W), _TORQUE_INIT),
+    out("Mx", "N.m", "Electric torque, body x", (*_Q, "wy", "wz", "Q_in"), _TORQUE_INIT),
+    out("My", "N.m", "Electric torque, body y", (*_Q, "wx", "wz", "Q_in"), _TORQUE_INIT),
+    out("Mz", "N.m", "Electric torque, body z", (*_Q, "wx", "wy", "Q_in"), _TORQUE_INIT),
+    out("MX", "N.m", "Electric torque in N, X", (*_Q, *_W, "Q_in"), _TORQUE_INIT),
+    out("MY", "N.m", "Electric torque in N, Y", (*_Q, *_W, "Q_in"), _TORQUE_INIT),
+    out("MZ", "N.m", "Electric torque in N, Z", (*_Q, *_W, "Q_in"), _TORQUE_INIT),
     out("BX", "T", "Geomagnetic field in N, X", (), _FIELD),
     out("BY", "T", "Geomagnetic field in N, Y", (), _FIELD),
     out("BZ", "T", "Geomagnetic field in N, Z", (), _FIELD),
@@ -121,10 +129,19 @@ VARIABLES: list[Var] = [
         min=1,
         max=2,
     ),
+    # Appended for charge control (issue 14): the charge as an input, the torque per coulomb.
+    inp("Q_in", "C", 0.0, "Electric charge of the satellite as an input (used if charge_from_input)"),
+    out("MqX", "N.m/C", "Torque per coulomb in N, X (M = Q Mq, both models)", (*_Q, *_W), _MQ_INIT),
+    out("MqY", "N.m/C", "Torque per coulomb in N, Y", (*_Q, *_W), _MQ_INIT),
+    out("MqZ", "N.m/C", "Torque per coulomb in N, Z", (*_Q, *_W), _MQ_INIT),
+    out("Mqx", "N.m/C", "Torque per coulomb in B, x", (*_Q, "wy", "wz"), _MQ_INIT),
+    out("Mqy", "N.m/C", "Torque per coulomb in B, y", (*_Q, "wx", "wz"), _MQ_INIT),
+    out("Mqz", "N.m/C", "Torque per coulomb in B, z", (*_Q, "wx", "wy"), _MQ_INIT),
 ]
 _STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")
+_MODEL_PARAMS = tuple(n for n in _PARAMS if n != "charge_from_input")  # TorqueParameters' fields
 _OUTPUTS = tuple(v.name for v in VARIABLES if v.causality == "output")
 assert _OUTPUTS == OUTPUTS, "the FMU's outputs are the pipeline's, in order"
 QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
@@ -297,7 +314,7 @@ class LorentzTorque(GuardedSlave):
         errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
         self._valid = not errors
         if self._valid:
-            self._model = TorqueUnitModel(TorqueParameters(**{n: getattr(self, n) for n in _PARAMS}))
+            self._model = TorqueUnitModel(TorqueParameters(**{n: getattr(self, n) for n in _MODEL_PARAMS}))
         self._params_changed = False
         self._orbit_t = None
         return errors
@@ -335,12 +352,22 @@ class LorentzTorque(GuardedSlave):
                 Fmi2Status.warning,
             )
         q_unit = (q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn)
-        values = self._model.attitude_outputs(q_unit, (self.wx, self.wy, self.wz), st, B_N)
-        if not all(math.isfinite(x) for x in values):
-            self._reject(f"non-finite torque at t = {t!r} s (check Q, d, h)")
+        w_B = (self.wx, self.wy, self.wz)
+        values = self._model.attitude_outputs(q_unit, w_B, st, B_N, self._charge())
+        per_coulomb = self._model.charge_outputs(q_unit, w_B, st, B_N)
+        if not all(math.isfinite(x) for x in (*values, *per_coulomb)):
+            self._reject(f"non-finite torque at t = {t!r} s (check {self._charge_name()}, d, h)")
             return
         self._input_error = ""
         self._values.update(zip(ATTITUDE_OUTPUTS, values, strict=True))
+        self._values.update(zip(CHARGE_OUTPUTS, per_coulomb, strict=True))
+
+    def _charge(self) -> float | None:
+        """C: the charge the torque is evaluated for (None: the parameter Q)."""
+        return float(self.Q_in) if self.charge_from_input else None
+
+    def _charge_name(self) -> str:
+        return "Q_in" if self.charge_from_input else "Q"
 
     def _input_problem(self) -> str:
         """Why the current inputs cannot give a torque ("" if they can)."""
@@ -350,6 +377,8 @@ class LorentzTorque(GuardedSlave):
             return f"input quaternion (q1, q2, q3, q4) = {q} has norm {qn!r}; it must be finite and non-zero"
         if not (math.isfinite(self.wx) and math.isfinite(self.wy) and math.isfinite(self.wz)):
             return f"input body rates (wx, wy, wz) = {(self.wx, self.wy, self.wz)} rad/s must be finite"
+        if self.charge_from_input and not math.isfinite(self.Q_in):
+            return f"input charge Q_in = {self.Q_in!r} C must be finite (charge_from_input is true)"
         return ""
 
     def _reject(self, why: str) -> None:

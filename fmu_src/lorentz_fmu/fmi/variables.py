@@ -27,6 +27,7 @@ BASE_UNITS: dict[str, dict[str, int]] = {
     "N.m": {"kg": 1, "m": 2, "s": -2},
     "N.m.s": {"kg": 1, "m": 2, "s": -1},
     "N.m/s": {"kg": 1, "m": 2, "s": -3},
+    "N.m/C": {"kg": 1, "m": 2, "s": -3, "A": -1},  # torque per coulomb (charge control)
     "J": {"kg": 1, "m": 2, "s": -2},
     "kg.m2": {"kg": 1, "m": 2},
 }

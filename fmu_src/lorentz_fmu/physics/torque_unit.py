@@ -27,7 +27,15 @@ Quat = tuple[float, float, float, float]
 # The unit's outputs in value-reference order; the first nine depend on the attitude inputs.
 ATTITUDE_OUTPUTS = ("Mx", "My", "Mz", "MX", "MY", "MZ", "Bx", "By", "Bz")
 ORBIT_OUTPUTS = ("BX", "BY", "BZ", "B", "X", "Y", "Z", "VX", "VY", "VZ", "f", "r")
-OUTPUTS = (*ATTITUDE_OUTPUTS[:6], *ORBIT_OUTPUTS[:3], *ATTITUDE_OUTPUTS[6:], *ORBIT_OUTPUTS[3:])
+# Appended for charge control (issue 14): the torque per coulomb, M_q = M / Q, in N and in B.
+CHARGE_OUTPUTS = ("MqX", "MqY", "MqZ", "Mqx", "Mqy", "Mqz")
+OUTPUTS = (
+    *ATTITUDE_OUTPUTS[:6],
+    *ORBIT_OUTPUTS[:3],
+    *ATTITUDE_OUTPUTS[6:],
+    *ORBIT_OUTPUTS[3:],
+    *CHARGE_OUTPUTS,
+)
 
 
 class TorqueUnitModel:
@@ -63,27 +71,42 @@ class TorqueUnitModel:
         """The ORBIT_OUTPUTS [T, m, m/s, rad, m]: they need no input."""
         return (*B_N, norm(B_N), *st.r_N, *st.v_N, st.f, st.r)
 
-    def torque_B(self, A_BN: Mat3, w_B: Vec3, st: OrbitState, B_N: Vec3) -> Vec3:
-        """M_B [N.m], the electric torque in B by the chosen model."""
+    def torque_B(self, A_BN: Mat3, w_B: Vec3, st: OrbitState, B_N: Vec3, Q: float | None = None) -> Vec3:
+        """M_B [N.m], the electric torque in B by the chosen model, for the charge Q [C]
+        (default: the parameter Q)."""
         p = self.p
+        Q = p.Q if Q is None else Q
         if p.torque_model == 1:
-            return report_torque(A_BN, w_B, B_N, st.r, p.Q, p.d, p.h, self.B0, p.omega_earth)
+            return report_torque(A_BN, w_B, B_N, st.r, Q, p.d, p.h, self.B0, p.omega_earth)
         offset = (p.cx, p.cy, p.cz)
-        return charge_moment_torque(A_BN, w_B, st.r_N, st.v_N, B_N, p.Q, p.d, p.h, p.omega_earth, offset)
+        return charge_moment_torque(A_BN, w_B, st.r_N, st.v_N, B_N, Q, p.d, p.h, p.omega_earth, offset)
 
-    def attitude_outputs(self, q_unit: Quat, w_B: Vec3, st: OrbitState, B_N: Vec3) -> tuple[float, ...]:
-        """The ATTITUDE_OUTPUTS [N.m, T] for a unit quaternion q (scalar last)."""
+    def attitude_outputs(
+        self, q_unit: Quat, w_B: Vec3, st: OrbitState, B_N: Vec3, Q: float | None = None
+    ) -> tuple[float, ...]:
+        """The ATTITUDE_OUTPUTS [N.m, T] for a unit quaternion q (scalar last) and the charge
+        Q [C] (default: the parameter Q)."""
         A_BN = dcm(q_unit)
-        M_B = self.torque_B(A_BN, w_B, st, B_N)
+        M_B = self.torque_B(A_BN, w_B, st, B_N, Q)
         return (*M_B, *tmatvec(A_BN, M_B), *matvec(A_BN, B_N))
 
-    def outputs(self, t: float, q: Quat, w_B: Vec3) -> dict[str, float]:
-        """Every output at t [s] for the inputs q (any non-zero norm) and w_B [rad/s]."""
+    def charge_outputs(self, q_unit: Quat, w_B: Vec3, st: OrbitState, B_N: Vec3) -> tuple[float, ...]:
+        """The CHARGE_OUTPUTS [N.m/C]: the torque of a charge of 1 C, in N then in B (both
+        models are linear in Q, so M = Q M_q)."""
+        A_BN = dcm(q_unit)
+        Mq_B = self.torque_B(A_BN, w_B, st, B_N, 1.0)
+        return (*tmatvec(A_BN, Mq_B), *Mq_B)
+
+    def outputs(self, t: float, q: Quat, w_B: Vec3, Q: float | None = None) -> dict[str, float]:
+        """Every output at t [s] for the inputs q (any non-zero norm) and w_B [rad/s], and the
+        charge Q [C] (default: the parameter Q)."""
         st, B_N = self.orbit(t)
         n = math.sqrt(sum(x * x for x in q))
-        att = self.attitude_outputs((q[0] / n, q[1] / n, q[2] / n, q[3] / n), w_B, st, B_N)
+        q_unit = (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
+        att = self.attitude_outputs(q_unit, w_B, st, B_N, Q)
         values = dict(zip(ATTITUDE_OUTPUTS, att, strict=True))
         values.update(zip(ORBIT_OUTPUTS, self.orbit_outputs(st, B_N), strict=True))
+        values.update(zip(CHARGE_OUTPUTS, self.charge_outputs(q_unit, w_B, st, B_N), strict=True))
         return {k: values[k] for k in OUTPUTS}
 
     def torque_function(self):
