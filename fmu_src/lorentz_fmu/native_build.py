@@ -1,4 +1,5 @@
-"""Build the native (C) FMUs: LorentzTorque, RigidBodyAttitude and ChargedSpacecraft.
+"""Build the native (C) FMUs: LorentzTorque, RigidBodyAttitude, ChargedSpacecraft and
+ChargeController.
 
 No Python inside them: each FMU holds ``binaries/linux64/<modelIdentifier>.so``, compiled
 here with the system C compiler from the C sources in ``native/`` (shipped with the
@@ -32,6 +33,7 @@ from dataclasses import dataclass, replace
 from pathlib import Path
 
 from . import __version__
+from .fmi import charge_controller as cc
 from .fmi import lorentz_torque as lt
 from .fmi import model_description
 from .fmi import rigid_body_attitude as rba
@@ -59,9 +61,12 @@ class NativeBuildError(RuntimeError):
 def _charged_spacecraft_variables() -> list[Var]:
     # The torque parameters appended after the torque unit's outputs (jd0, field_model, nmax,
     # orbit_model) are appended here too, so the value references of the others do not change.
-    first_input = next(i for i, v in enumerate(lt.VARIABLES) if v.causality == "input")
-    torque_params = [v for v in lt.VARIABLES[:first_input] if v.causality == "parameter"]
-    appended_params = [v for v in lt.VARIABLES[first_input:] if v.causality == "parameter"]
+    # The torque unit's charge-control variables (issue 14) are not the pair's: it has no input
+    # charge. Leaving them out keeps every value reference of this table.
+    torque_vars = [v for v in lt.VARIABLES if v.name not in lt.CHARGE_CONTROL_VARIABLES]
+    first_input = next(i for i, v in enumerate(torque_vars) if v.causality == "input")
+    torque_params = [v for v in torque_vars[:first_input] if v.causality == "parameter"]
+    appended_params = [v for v in torque_vars[first_input:] if v.causality == "parameter"]
     attitude_params = [v for v in rba.VARIABLES if v.causality == "parameter"]
     attitude_outputs = [v for v in rba.VARIABLES if v.causality == "output"]
     q0 = ("q1_0", "q2_0", "q3_0", "q4_0")
@@ -70,7 +75,7 @@ def _charged_spacecraft_variables() -> list[Var]:
     # The torque unit's inputs q, w are the attitude state here: at initialization, its start values.
     start_of = dict(zip(("q1", "q2", "q3", "q4", "wx", "wy", "wz"), (*q0, *w0), strict=True))
     torque_outputs = []
-    for v in (v for v in lt.VARIABLES if v.causality == "output"):
+    for v in (v for v in torque_vars if v.causality == "output"):
         init = [n for n in v.init_depends if n in torque_param_names]
         init += [start_of[n] for n in v.init_depends if n in start_of]
         torque_outputs.append(replace(v, depends=(), init_depends=tuple(init)))
@@ -116,6 +121,14 @@ UNITS: tuple[NativeUnit, ...] = (
         CS_DESCRIPTION,
         {"startTime": 0.0, "stopTime": ref.PERIOD, "stepSize": 10.0},
         "charged_spacecraft.c",
+    ),
+    NativeUnit(
+        "ChargeController",
+        "CC",
+        cc.VARIABLES,
+        cc.DESCRIPTION,
+        cc.DEFAULT_EXPERIMENT,
+        "charge_controller.c",
     ),
 )
 # No-op units with the real units' variables: the floor of the cost through a master
@@ -443,7 +456,8 @@ def build_unit(unit: NativeUnit, out_dir: Path | str = DEFAULT_OUT, digest: str 
 
 
 def build_native(out_dir: Path | str = DEFAULT_OUT) -> list[Path]:
-    """Build LorentzTorque.fmu, RigidBodyAttitude.fmu and ChargedSpacecraft.fmu (native) into
+    """Build LorentzTorque.fmu, RigidBodyAttitude.fmu, ChargedSpacecraft.fmu and ChargeController.fmu
+    (native) into
     out_dir; returns their paths. Raises :class:`NativeBuildError` without a C compiler."""
     find_compiler()  # fail before anything is written
     digest = source_digest()

@@ -138,6 +138,8 @@ VARIABLES: list[Var] = [
     out("Mqy", "N.m/C", "Torque per coulomb in B, y", (*_Q, "wx", "wz"), _MQ_INIT),
     out("Mqz", "N.m/C", "Torque per coulomb in B, z", (*_Q, "wx", "wy"), _MQ_INIT),
 ]
+# The charge-control variables (issue 14), which the ChargedSpacecraft table leaves out.
+CHARGE_CONTROL_VARIABLES = ("Q_in", "charge_from_input", *CHARGE_OUTPUTS)
 _STATE_VARS = tuple(v.name for v in VARIABLES if v.causality != "output")
 _PARAMS = {v.name: v for v in VARIABLES if v.causality == "parameter"}
 _INPUTS = frozenset(v.name for v in VARIABLES if v.causality == "input")

@@ -15,7 +15,8 @@
 #include "vars_LorentzTorque.h"
 #include "vars_RigidBodyAttitude.h"
 
-static const char *const KIND_NAMES[] = {"?", "LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft", "no-op"};
+static const char *const KIND_NAMES[KIND_COUNT] = {"?", "LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft",
+                                                   "no-op", "ChargeController"};
 
 static const char *mode_name(fmu_mode_t m)
 {
@@ -631,7 +632,7 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     }
     if (s->kind != UNIT->kind) {
         fmu_log(c, fmi2Error, "%s: the state belongs to a %s unit, not to %s; nothing was applied", fn,
-                s->kind < 5 ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
+                s->kind < KIND_COUNT ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
         return 0;
     }
     if (s->version != FMU_STATE_VERSION || s->size != sizeof *s) {

@@ -17,7 +17,14 @@
 enum { FMU_REAL = 0, FMU_INTEGER = 1 };
 enum { FMU_PARAMETER = 0, FMU_INPUT = 1, FMU_OUTPUT = 2, FMU_LOCAL = 3 };
 /* Unit kinds, tagged into every FMU state. */
-enum { KIND_LORENTZ_TORQUE = 1, KIND_RIGID_BODY_ATTITUDE = 2, KIND_CHARGED_SPACECRAFT = 3, KIND_NOOP = 4 };
+enum {
+    KIND_LORENTZ_TORQUE = 1,
+    KIND_RIGID_BODY_ATTITUDE = 2,
+    KIND_CHARGED_SPACECRAFT = 3,
+    KIND_NOOP = 4,
+    KIND_CHARGE_CONTROLLER = 5,
+    KIND_COUNT
+};
 
 /* One variable of a unit's table (generated from the Python tables by native_build.py). */
 typedef struct {

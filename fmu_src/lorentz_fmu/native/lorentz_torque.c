@@ -29,6 +29,9 @@ static void changed(fmu_t *c, int vr)
 
 static void restored(fmu_t *c) { c->dirty = c->params_changed = 1; }
 
+/* The Boolean parameter charge_from_input (issue 14): the torque of the input Q_in, not of Q. */
+static int charge_from_input(const fmu_state_t *s) { return s->i[LT_charge_from_input] != 0; }
+
 /* Why the inputs cannot give a torque, into why ("" if they can). */
 static int input_problem(const fmu_state_t *s, char *why, size_t n)
 {
@@ -42,6 +45,11 @@ static int input_problem(const fmu_state_t *s, char *why, size_t n)
     }
     if (!(isfinite(w[0]) && isfinite(w[1]) && isfinite(w[2]))) {
         snprintf(why, n, "input body rates (wx, wy, wz) = %s rad/s must be finite", py_tuple(w, 3, tup));
+        return 1;
+    }
+    if (charge_from_input(s) && !isfinite(s->r[LT_Q_in])) {
+        snprintf(why, n, "input charge Q_in = %s C must be finite (charge_from_input is true)",
+                 py_repr(s->r[LT_Q_in], rq));
         return 1;
     }
     why[0] = '\0';
@@ -101,14 +109,19 @@ static void refresh(fmu_t *c)
         fmu_log(c, fmi2Warning, "input quaternion norm %s is off 1 by more than %g; it is normalized (logged once)",
                 py_repr(qn, rq), QUAT_NORM_TOL);
     }
-    double A[3][3], M_B[3], M_N[3], B_B[3];
-    torque_B(&c->tp, st, c->B_N, q, w, A, M_B);
+    double A[3][3], M_B[3], M_N[3], B_B[3], Mq_B[3], Mq_N[3];
+    int from_input = charge_from_input(s);
+    torque_B_charge(&c->tp, st, c->B_N, q, w, from_input ? s->r[LT_Q_in] : c->tp.Q, A, M_B);
     tmatvec(A, M_B, M_N);
     matvec(A, c->B_N, B_B);
-    double values[9] = {M_B[0], M_B[1], M_B[2], M_N[0], M_N[1], M_N[2], B_B[0], B_B[1], B_B[2]};
-    for (int k = 0; k < 9; ++k) {
+    torque_B_charge(&c->tp, st, c->B_N, q, w, 1.0, A, Mq_B); /* per coulomb: both models are linear in Q */
+    tmatvec(A, Mq_B, Mq_N);
+    double values[15] = {M_B[0],  M_B[1],  M_B[2],  M_N[0],  M_N[1],  M_N[2],  B_B[0], B_B[1],
+                         B_B[2],  Mq_N[0], Mq_N[1], Mq_N[2], Mq_B[0], Mq_B[1], Mq_B[2]};
+    for (int k = 0; k < 15; ++k) {
         if (!isfinite(values[k])) {
-            snprintf(why, sizeof why, "non-finite torque at t = %s s (check Q, d, h)", py_repr(t, rt));
+            snprintf(why, sizeof why, "non-finite torque at t = %s s (check %s, d, h)", py_repr(t, rt),
+                     from_input ? "Q_in" : "Q");
             reject(c, why);
             return;
         }
@@ -116,6 +129,8 @@ static void refresh(fmu_t *c)
     c->input_error[0] = '\0';
     for (int k = 0; k < 6; ++k) s->r[LT_Mx + k] = values[k];
     for (int k = 0; k < 3; ++k) s->r[LT_Bx + k] = values[6 + k];
+    for (int k = 0; k < 3; ++k) s->r[LT_MqX + k] = values[9 + k];
+    for (int k = 0; k < 3; ++k) s->r[LT_Mqx + k] = values[12 + k];
 }
 
 static fmi2Status do_step(fmu_t *c, double t, double h)

@@ -242,16 +242,22 @@ void charge_moment_torque(double A[3][3], const double w_B[3], const double r_N[
     }
 }
 
-void torque_B(const torque_params_t *p, const orbit_state_t *st, const double B_N[3], const double q[4],
-              const double w_B[3], double A[3][3], double M_B[3])
+void torque_B_charge(const torque_params_t *p, const orbit_state_t *st, const double B_N[3], const double q[4],
+                     const double w_B[3], double Q, double A[3][3], double M_B[3])
 {
     double qn = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     double qu[4] = {q[0] / qn, q[1] / qn, q[2] / qn, q[3] / qn};
     dcm(qu, A);
     if (p->torque_model == 1)
-        report_torque(A, w_B, B_N, st->r, p->Q, p->d, p->h, p->B0, p->omega_earth, M_B);
+        report_torque(A, w_B, B_N, st->r, Q, p->d, p->h, p->B0, p->omega_earth, M_B);
     else
-        charge_moment_torque(A, w_B, st->r_N, st->v_N, B_N, p->Q, p->d, p->h, p->omega_earth, p->c_B, M_B);
+        charge_moment_torque(A, w_B, st->r_N, st->v_N, B_N, Q, p->d, p->h, p->omega_earth, p->c_B, M_B);
+}
+
+void torque_B(const torque_params_t *p, const orbit_state_t *st, const double B_N[3], const double q[4],
+              const double w_B[3], double A[3][3], double M_B[3])
+{
+    torque_B_charge(p, st, B_N, q, w_B, p->Q, A, M_B);
 }
 
 static void kinematics(const double *y, double *dy)

@@ -64,6 +64,9 @@ void charge_moment_torque(double A[3][3], const double w_B[3], const double r_N[
 /* The torque in B for a (not necessarily unit) quaternion q: A(q / |q|), then model 1 or 2. */
 void torque_B(const torque_params_t *p, const orbit_state_t *st, const double B_N[3], const double q[4],
               const double w_B[3], double A[3][3], double M_B[3]);
+/* The same for the charge Q [C] instead of the parameter (the torque per coulomb with Q = 1). */
+void torque_B_charge(const torque_params_t *p, const orbit_state_t *st, const double B_N[3], const double q[4],
+                     const double w_B[3], double Q, double A[3][3], double M_B[3]);
 
 /* Rigid body (5), (6): y = [q1..q4, wx, wy, wz]; torque M_B + s dM_B + A(q)(M_N + s dM_N), s = t - t0. */
 typedef struct {
