@@ -23,7 +23,7 @@ from ..physics.torque_unit import (
     TorqueUnitModel,
 )
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
-from .variables import Var, check_range, inp, out, param, register
+from .variables import Var, check_range, flag, inp, out, param, register
 
 # pythonfmu imports the bundled package once per process, from the first instance's unzipped
 # folder, which the importer may delete while later instances run (fmpy's simulate_fmu, the
@@ -131,6 +131,7 @@ VARIABLES: list[Var] = [
     ),
     # Appended for charge control (issue 14): the charge as an input, the torque per coulomb.
     inp("Q_in", "C", 0.0, "Electric charge of the satellite as an input (used if charge_from_input)"),
+    flag("charge_from_input", False, "true: the torque is the input Q_in's; false: the parameter Q's"),
     out("MqX", "N.m/C", "Torque per coulomb in N, X (M = Q Mq, both models)", (*_Q, *_W), _MQ_INIT),
     out("MqY", "N.m/C", "Torque per coulomb in N, Y", (*_Q, *_W), _MQ_INIT),
     out("MqZ", "N.m/C", "Torque per coulomb in N, Z", (*_Q, *_W), _MQ_INIT),

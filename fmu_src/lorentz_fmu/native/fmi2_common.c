@@ -91,8 +91,9 @@ static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t 
 #define SKY_ORBIT_MODEL (LT_orbit_model - LT_jd0)
 #define SKY_N (LT_orbit_model - LT_jd0 + 1)
 #define LT_N_FIRST (LT_cz + 1) /* the parameters before the inputs */
-/* compile-time check: the parameters are a..cz, then jd0..orbit_model (a negative size if not) */
-typedef char lt_parameter_layout_check[(LT_N_FIRST + SKY_N == LT_N_PARAMETERS && SKY_N == 4) ? 1 : -1];
+/* compile-time check: the parameters are a..cz, then jd0..orbit_model, then the Boolean
+ * charge_from_input (issue 14; no range) (a negative size if not) */
+typedef char lt_parameter_layout_check[(LT_N_FIRST + SKY_N + 1 == LT_N_PARAMETERS && SKY_N == 4) ? 1 : -1];
 
 /* sky.check_sky_parameters: the same checks and messages, after "parameter " as the Python
  * unit's parameter_errors() writes them. */
