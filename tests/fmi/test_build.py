@@ -22,7 +22,12 @@ def test_cli_build_writes_every_unit(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     names = sorted(p.name for p in tmp_path.iterdir())
-    assert names == ["ChargedSpacecraft.ssp", "LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
+    assert names == [
+        "ChargeController.fmu",
+        "ChargedSpacecraft.ssp",
+        "LorentzTorque.fmu",
+        "RigidBodyAttitude.fmu",
+    ]
 
 
 @pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude"])

@@ -44,9 +44,12 @@ def test_model_description_units_ranges_and_dependencies(torque_fmu):
     assert by_name["e"].min == "0.0" and by_name["e"].max == "1.0"
     assert by_name["torque_model"].min == "1" and by_name["torque_model"].max == "2"
     deps = {u.variable.name: sorted(d.name for d in u.dependencies) for u in md.outputs}
-    assert deps["Mx"] == ["q1", "q2", "q3", "q4", "wy", "wz"]
-    assert deps["Mz"] == ["q1", "q2", "q3", "q4", "wx", "wy"]
-    assert deps["MX"] == sorted(INPUTS)
+    # Q_in: the torque is the input charge's when charge_from_input is true (issue 14)
+    assert deps["Mx"] == ["Q_in", "q1", "q2", "q3", "q4", "wy", "wz"]
+    assert deps["Mz"] == ["Q_in", "q1", "q2", "q3", "q4", "wx", "wy"]
+    assert deps["Mqx"] == ["q1", "q2", "q3", "q4", "wy", "wz"]  # per coulomb: not the charge
+    assert deps["MqX"] == sorted(INPUTS)
+    assert deps["MX"] == sorted([*INPUTS, "Q_in"])
     assert deps["Bx"] == ["q1", "q2", "q3", "q4"]
     for name in ["BX", "B", "X", "VZ", "f", "r"]:
         assert deps[name] == [], name

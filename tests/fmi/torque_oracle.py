@@ -23,6 +23,7 @@ GROUPS = {  # outputs compared relative to the largest magnitude in their group
     "position": ["X", "Y", "Z", "r"],
     "velocity": ["VX", "VY", "VZ"],
     "anomaly": ["f"],
+    "per coulomb": ["MqX", "MqY", "MqZ", "Mqx", "Mqy", "Mqz"],
 }
 
 

@@ -58,8 +58,11 @@ def test_exchange_grade_model_description_and_validator(name, native_dir):
 def test_charged_spacecraft_has_both_units_parameters_and_outputs(native_spacecraft):
     md = read_model_description(str(native_spacecraft))
     got = {v.name: (v.causality, v.start, v.unit) for v in md.modelVariables}
-    want_params = [v for v in (*lt.VARIABLES, *rba.VARIABLES) if v.causality == "parameter"]
-    want_outputs = [v for v in (*rba.VARIABLES, *lt.VARIABLES) if v.causality == "output"]
+    # the torque unit's charge-control variables (issue 14) are not the pair's: no charge input
+    assert not set(got) & set(lt.CHARGE_CONTROL_VARIABLES)
+    torque_vars = [v for v in lt.VARIABLES if v.name not in lt.CHARGE_CONTROL_VARIABLES]
+    want_params = [v for v in (*torque_vars, *rba.VARIABLES) if v.causality == "parameter"]
+    want_outputs = [v for v in (*rba.VARIABLES, *torque_vars) if v.causality == "output"]
     for v in (*want_params, *want_outputs):
         assert got[v.name][0] == v.causality, v.name
         assert got[v.name][2] == (v.unit if v.type == "Real" else None), v.name
