@@ -33,6 +33,7 @@ CASES: dict[str, dict[str, float | bool]] = {
     "-Q_max": {"torque.charge_from_input": False, "torque.Q": -Q_MAX},
     "tau = 10 s": {"controller.tau": 10.0},
     "tau = 100 s": {"controller.tau": 100.0},
+    "width = 0.05": {"controller.width": 0.05},
 }
 
 
@@ -156,9 +157,8 @@ def study(orbits: int = 10, step: float = 0.2, plot_path: str | Path | None = No
     results = {name: run_case(name, orbits * PERIOD, step) for name in CASES}
     measured = {name: measure(res) for name, res in results.items()}
     print(f"{orbits} orbits, step {step} s; angles in degrees")
-    print(
-        f"{'run':>14} {'start':>8} {'end':>8} {'fall':>8} {'bound':>8} {'ratio':>7} {'max rise':>10} {'max|Q|':>7}"
-    )
+    head = ("run", "start", "end", "fall", "bound", "ratio", "max rise", "max|Q|")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (14, 8, 8, 8, 8, 7, 10, 7), strict=True)))
     for name, m in measured.items():
         print(
             f"{name:>14} {np.degrees(m.angle[0]):8.4f} {np.degrees(m.angle[-1]):8.4f} "

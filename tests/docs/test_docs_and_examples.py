@@ -6,7 +6,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
-from lorentz_fmu.fmi import lorentz_torque, rigid_body_attitude
+from lorentz_fmu.fmi import charge_controller, lorentz_torque, rigid_body_attitude
 
 ROOT = Path(__file__).resolve().parents[2]
 VARIABLES_DOC = (ROOT / "docs" / "variables.md").read_text()
@@ -25,7 +25,12 @@ def table_rows(title: str) -> dict[str, tuple[str, str]]:
 
 
 def test_variable_tables_of_the_docs_match_the_units():
-    for title, module in [("LorentzTorque", lorentz_torque), ("RigidBodyAttitude", rigid_body_attitude)]:
+    units = [
+        ("LorentzTorque", lorentz_torque),
+        ("RigidBodyAttitude", rigid_body_attitude),
+        ("ChargeController", charge_controller),
+    ]
+    for title, module in units:
         rows = table_rows(title)
         assert set(rows) == {v.name for v in module.VARIABLES}, title
         for v in module.VARIABLES:

@@ -22,13 +22,17 @@ from pathlib import Path
 import fmpy
 import pytest
 from lorentz_fmu import build
-from lorentz_fmu.fmi import lorentz_torque, rigid_body_attitude
+from lorentz_fmu.fmi import charge_controller, lorentz_torque, rigid_body_attitude
 from lxml import etree
 
 ROOT = Path(__file__).resolve().parents[2]
 SCHEMA = Path(fmpy.__file__).parent / "schema" / "fmi2" / "fmi2ModelDescription.xsd"
-TABLES = {"LorentzTorque": lorentz_torque.VARIABLES, "RigidBodyAttitude": rigid_body_attitude.VARIABLES}
-ARTEFACTS = ["LorentzTorque.fmu", "RigidBodyAttitude.fmu", "ChargedSpacecraft.ssp"]
+TABLES = {
+    "LorentzTorque": lorentz_torque.VARIABLES,
+    "RigidBodyAttitude": rigid_body_attitude.VARIABLES,
+    "ChargeController": charge_controller.VARIABLES,
+}
+ARTEFACTS = ["LorentzTorque.fmu", "RigidBodyAttitude.fmu", "ChargeController.fmu", "ChargedSpacecraft.ssp"]
 
 
 def run_child(
@@ -57,7 +61,7 @@ def assert_sound(out_dir: Path) -> None:
         assert units == {v.name: (v.unit if v.type == "Real" else None) for v in table}
     with zipfile.ZipFile(out_dir / "ChargedSpacecraft.ssp") as z:
         assert z.testzip() is None
-        for model in TABLES:
+        for model in ("LorentzTorque", "RigidBodyAttitude"):  # the coupled pair; not the controller
             assert z.read(f"resources/{model}.fmu") == (out_dir / f"{model}.fmu").read_bytes()
 
 

@@ -56,7 +56,8 @@ def _torque_case(folder: Path, step: float = 1.0, stop: float = 600.0) -> None:
         ]
     )
     w = np.column_stack([0.02 * np.cos(0.05 * t), 0.02 * np.sin(0.05 * t), 3.0 + 0 * t])
-    _write_csv(folder / "LorentzTorque_in.csv", ("time", *TORQUE_INPUTS), [t, *q.T, *w.T])
+    # Q_in at its start value: with charge_from_input false (the default) the torque is Q's
+    _write_csv(folder / "LorentzTorque_in.csv", ("time", *TORQUE_INPUTS, "Q_in"), [t, *q.T, *w.T, 0 * t])
     model = TorqueUnitModel(TorqueParameters())  # the FMU's defaults
     rows = np.array(
         [list(model.outputs(tk, tuple(qk), tuple(wk)).values()) for tk, qk, wk in zip(t, q, w, strict=True)]
