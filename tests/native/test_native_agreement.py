@@ -38,6 +38,7 @@ def random_torque_parameters(rng: np.random.Generator, model: int) -> dict[str, 
         "cx": rng.uniform(-0.5, 0.5) if model == 2 else 0.0,
         "cy": rng.uniform(-0.5, 0.5) if model == 2 else 0.0,
         "cz": rng.uniform(-0.5, 0.5) if model == 2 else 0.0,
+        "charge_from_input": bool(rng.integers(2)),  # issue 14: the torque of the input Q_in
     }
 
 
@@ -48,6 +49,7 @@ def random_torque_inputs(rng: np.random.Generator) -> dict[str, float]:
     return {
         **dict(zip(("q1", "q2", "q3", "q4"), map(float, q), strict=True)),
         **dict(zip(("wx", "wy", "wz"), map(float, w), strict=True)),
+        "Q_in": float(rng.choice([-1.0, 1.0]) * 10 ** rng.uniform(-7, 0)),
     }
 
 
