@@ -11,6 +11,7 @@ The ten-orbit runs use the native units under the native engine (a C compiler is
 from __future__ import annotations
 
 import argparse
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -78,6 +79,7 @@ class Measured:
     max_rise: float  # rad, the largest rise of the angle over one communication step
     max_abs_Q: float  # C, the largest charge the torque was evaluated for, (M.Mq)/|Mq|²
     H_change: float  # 1, the largest relative change of |H|
+    travel: float  # C, the controller's charge's total variation over the run (the charging effort)
 
 
 def measure(result: np.ndarray, period: float = PERIOD, q_max: float = Q_MAX) -> Measured:
@@ -107,6 +109,7 @@ def measure(result: np.ndarray, period: float = PERIOD, q_max: float = Q_MAX) ->
         max_rise=float(np.max(np.diff(angle))),
         max_abs_Q=float(np.max(np.abs(np.sum(M * Mq, axis=1) / np.sum(Mq * Mq, axis=1)))),
         H_change=float(np.max(np.abs(h / h[0] - 1.0))),
+        travel=float(np.sum(np.abs(np.diff(result["controller.Q"])))),
     )
 
 
@@ -123,25 +126,25 @@ def plot(results: dict[str, np.ndarray], path: str | Path) -> Path:
         axes[0].plot(res["time"] / PERIOD, np.degrees(m.angle), lw=1.0, label=name)
     axes[0].set_ylabel("angle of H to the target [deg]")
     axes[0].set_xlabel("time [orbits]")
-    axes[0].legend(fontsize="small", ncol=3)
+    axes[0].legend(fontsize="small", ncol=3, loc="lower left")
     for name in ("controlled", "tau = 100 s"):
         res = results[name]
         axes[1].plot(res["time"] / PERIOD, res["controller.Q"], lw=0.6, label=name)
     axes[1].set_ylabel("charge Q [C]")
     axes[1].set_xlabel("time [orbits]")
-    axes[1].legend(fontsize="small")
+    axes[1].legend(fontsize="small", loc="lower left")
     # a close look at a sign change of e.Mq, where the law switches
     res = results["controlled"]
     Q = res["controller.Q"]
     flips = np.flatnonzero(np.diff(np.sign(Q)) != 0)
     t0 = res["time"][flips[0]] if len(flips) else res["time"][0]
-    for name in ("controlled", "tau = 10 s", "tau = 100 s"):
+    for name in ("controlled", "tau = 10 s", "tau = 100 s", "width = 0.05"):
         r = results[name]
         sel = (r["time"] > t0 - 150.0) & (r["time"] < t0 + 450.0)
         axes[2].plot(r["time"][sel], r["controller.Q"][sel], lw=0.8, label=name)
     axes[2].set_ylabel("charge Q [C]")
     axes[2].set_xlabel("time [s] (around the first sign change of the command)")
-    axes[2].legend(fontsize="small")
+    axes[2].legend(fontsize="small", loc="lower left")
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.suptitle("Charge-modulation control of the reference spinner, |Q| <= 1 C, target 10° away")
@@ -154,16 +157,20 @@ def plot(results: dict[str, np.ndarray], path: str | Path) -> Path:
 
 def study(orbits: int = 10, step: float = 0.2, plot_path: str | Path | None = None) -> dict[str, Measured]:
     """Every run of CASES over ``orbits`` orbits; prints the table of docs/charge_control.md."""
-    results = {name: run_case(name, orbits * PERIOD, step) for name in CASES}
+    results, seconds = {}, {}
+    for name in CASES:
+        start = time.perf_counter()
+        results[name] = run_case(name, orbits * PERIOD, step)
+        seconds[name] = time.perf_counter() - start
     measured = {name: measure(res) for name, res in results.items()}
     print(f"{orbits} orbits, step {step} s; angles in degrees")
-    head = ("run", "start", "end", "fall", "bound", "ratio", "max rise", "max|Q|")
-    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (14, 8, 8, 8, 8, 7, 10, 7), strict=True)))
+    head = ("run", "start", "end", "fall", "bound", "ratio", "max rise", "max|Q|", "travel", "time")
+    print(" ".join(f"{h:>{w}}" for h, w in zip(head, (14, 8, 8, 8, 8, 7, 10, 7, 8, 6), strict=True)))
     for name, m in measured.items():
         print(
             f"{name:>14} {np.degrees(m.angle[0]):8.4f} {np.degrees(m.angle[-1]):8.4f} "
             f"{np.degrees(m.fall):8.4f} {np.degrees(m.bound):8.4f} {m.ratio:7.2%} "
-            f"{np.degrees(m.max_rise):10.2e} {m.max_abs_Q:7.4f}"
+            f"{np.degrees(m.max_rise):10.2e} {m.max_abs_Q:7.4f} {m.travel:8.1f} {seconds[name]:5.1f}s"
         )
     print(
         "controlled, angle at each orbit [deg]:", np.round(np.degrees(measured["controlled"].orbit_angles), 4)

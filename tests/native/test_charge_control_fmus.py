@@ -3,7 +3,6 @@ law against an independent numpy statement of MODEL.md's, the exact charging, th
 the state roll-back) and LorentzTorque's charge input and torque per coulomb."""
 
 import math
-import shutil
 
 import numpy as np
 import pytest
@@ -19,19 +18,10 @@ LINEAR_REL_TOL = 1e-14  # 1, of the torque: M(Q) against Q M(1 C)
 
 
 @pytest.fixture(scope="module", params=["python", "native"])
-def build(request, fmu_dir, tmp_path_factory):
+def build(request, fmu_dir):
     """(controller FMU, torque FMU) of one build."""
-    if request.param == "python":
-        return fmu_dir / "ChargeController.fmu", fmu_dir / "LorentzTorque.fmu"
-    if not (shutil.which("cc") or shutil.which("gcc")):
-        pytest.skip("no C compiler")
-    from lorentz_fmu import native_build
-
-    out = tmp_path_factory.mktemp("charge_native")
-    for unit in native_build.UNITS:
-        if unit.model_identifier in ("ChargeController", "LorentzTorque"):
-            native_build.build_unit(unit, out)
-    return out / "ChargeController.fmu", out / "LorentzTorque.fmu"
+    folder = fmu_dir if request.param == "python" else request.getfixturevalue("native_dir")
+    return folder / "ChargeController.fmu", folder / "LorentzTorque.fmu"
 
 
 def numpy_law(H, Mq, target, q_max, width):
