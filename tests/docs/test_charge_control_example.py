@@ -114,5 +114,5 @@ def test_ten_orbits_reach_eighty_percent_of_the_bound_orbit_by_orbit(example, fm
         # changes |H|), every recorded value finite
         assert m.max_abs_Q <= Q_MAX * (1 + 1e-12) and np.max(np.abs(res["controller.Q"])) <= Q_MAX
         assert np.all((m.angle >= 0) & (m.angle <= math.pi))
-        assert m.H_change < 1e-3
+        assert m.H_change < 1e-6  # measured 8.6e-8 (tau = 0)
         assert all(np.isfinite(res[n]).all() for n in res.dtype.names)

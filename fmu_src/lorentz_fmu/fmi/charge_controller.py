@@ -81,7 +81,7 @@ def parameter_errors(values: dict[str, float]) -> list[str]:
     """Messages for invalid parameters, one line each (empty if all are valid)."""
     errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
     try:
-        unit_target(tuple(values[n] for n in _TARGET))
+        unit_target((values["target_X"], values["target_Y"], values["target_Z"]))
     except ValueError as exc:
         errors.append(str(exc))
     q0, q_max = values["Q0"], values["Q_max"]
@@ -197,7 +197,7 @@ class ChargeController(GuardedSlave):
         if not norm(H) > 0.0:
             self._reject(f"input angular momentum (HX, HY, HZ) = {H} N.m.s has no direction (norm 0)")
             return
-        t_hat = unit_target(tuple(values[n] for n in _TARGET))
+        t_hat = unit_target((self.target_X, self.target_Y, self.target_Z))
         law = control(H, Mq, t_hat, self.Q_max, self.width)
         Q = law.Q_cmd if self.tau == 0.0 else self._q()
         new = {
