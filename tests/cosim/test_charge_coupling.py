@@ -51,4 +51,3 @@ def test_the_schemes_agree_on_the_fall_of_the_angle(runs):
     assert ref > 0
     for key, fall in falls.items():
         assert fall == pytest.approx(ref, rel=SCHEME_REL_TOL), key
-

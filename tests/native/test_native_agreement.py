@@ -38,7 +38,6 @@ def random_torque_parameters(rng: np.random.Generator, model: int) -> dict[str, 
         "cx": rng.uniform(-0.5, 0.5) if model == 2 else 0.0,
         "cy": rng.uniform(-0.5, 0.5) if model == 2 else 0.0,
         "cz": rng.uniform(-0.5, 0.5) if model == 2 else 0.0,
-        "charge_from_input": bool(rng.integers(2)),  # issue 14: the torque of the input Q_in
     }
 
 
@@ -49,7 +48,6 @@ def random_torque_inputs(rng: np.random.Generator) -> dict[str, float]:
     return {
         **dict(zip(("q1", "q2", "q3", "q4"), map(float, q), strict=True)),
         **dict(zip(("wx", "wy", "wz"), map(float, w), strict=True)),
-        "Q_in": float(rng.choice([-1.0, 1.0]) * 10 ** rng.uniform(-7, 0)),
     }
 
 
@@ -82,6 +80,11 @@ def test_torque_unit_matches_python_for_random_parameters_and_inputs(model, nati
         params = random_torque_parameters(rng, model)
         times = np.cumsum(np.concatenate([[rng.uniform(-100.0, 100.0)], rng.uniform(0.1, 500.0, size=8)]))
         inputs = [random_torque_inputs(rng) for _ in range(len(times) - 1)]
+        # issue 14: the torque of the input Q_in half of the time (drawn last: the draws above
+        # are the other tests' too)
+        params["charge_from_input"] = bool(rng.integers(2))
+        for values in inputs:
+            values["Q_in"] = float(rng.choice([-1.0, 1.0]) * 10 ** rng.uniform(-7, 0))
         native = run_torque(native_torque, params, inputs, times)
         python = run_torque(torque_fmu, params, inputs, times)
         assert_agree(native, python, TORQUE_OUTPUTS)

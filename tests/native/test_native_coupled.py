@@ -16,6 +16,10 @@ PHASE_REL_TOL = 1e-13  # 1, of the angle turned
 RATE_REL_TOL = 1e-12  # 1, of |w|
 EFFECT_TOL = 1e-6  # 1, torque-effect error (accuracy.torque_effect_error), no coupling error left
 STATE_COLS = [f"attitude.{v}" for v in STATE_OUTPUTS]
+# the torque unit's outputs that ChargedSpacecraft has (not the charge-control ones, issue 14)
+CS_TORQUE_OUTPUTS = [
+    v.name for v in lt.VARIABLES if v.causality == "output" and v.name not in lt.CHARGE_CONTROL_VARIABLES
+]
 
 
 @pytest.mark.parametrize("stop", [120.0, pytest.param(600.0, marks=pytest.mark.slow)])
@@ -40,7 +44,7 @@ def test_reference_scenario_agrees_with_the_python_pair(
 
 
 def run_spacecraft(fmu, stop, step, params) -> tuple[np.ndarray, np.ndarray]:
-    names = [*STATE, *(v.name for v in lt.VARIABLES if v.causality == "output")]
+    names = [*STATE, *CS_TORQUE_OUTPUTS]
     with FmuInstance(fmu, "spacecraft") as u:
         u.initialize(0.0, values=params)
         rows = [u.get(names)]
@@ -79,7 +83,7 @@ def test_charged_spacecraft_matches_the_monolithic_reference(model, native_space
 def test_charged_spacecraft_torque_outputs_are_the_torque_units(sky, native_spacecraft, native_torque):
     params = {"Q": 0.3, "torque_model": 2, "cy": -0.1, **sky}
     t, rows = run_spacecraft(native_spacecraft, 100.0, 10.0, params)
-    outs = [v.name for v in lt.VARIABLES if v.causality == "output"]
+    outs = CS_TORQUE_OUTPUTS
     torque_params = {k: v for k, v in params.items() if k in {v.name for v in lt.VARIABLES}}
     with FmuInstance(native_torque, "torque") as u:
         u.initialize(0.0, values=torque_params)

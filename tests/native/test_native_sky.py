@@ -60,12 +60,17 @@ def reference_outputs(p: dict, t: float, q, w) -> dict[str, float]:
     B_N = sky.field_N_of(tp.field_model, st, t, tp.jd0, tp.nmax, B0, beta_m, eta_m0, tp.omega_earth)
     n = math.sqrt(sum(x * x for x in q))
     A = dcm(tuple(x / n for x in q))
-    if tp.torque_model == 1:
-        M_B = report_torque(A, w, B_N, st.r, tp.Q, tp.d, tp.h, B0, tp.omega_earth)
-    else:
+
+    def torque(Q: float):
+        if tp.torque_model == 1:
+            return report_torque(A, w, B_N, st.r, Q, tp.d, tp.h, B0, tp.omega_earth)
         offset = (tp.cx, tp.cy, tp.cz)
-        M_B = charge_moment_torque(A, w, st.r_N, st.v_N, B_N, tp.Q, tp.d, tp.h, tp.omega_earth, offset)
+        return charge_moment_torque(A, w, st.r_N, st.v_N, B_N, Q, tp.d, tp.h, tp.omega_earth, offset)
+
+    M_B, Mq_B = torque(tp.Q), torque(1.0)  # the torque, and per coulomb (issue 14)
     values = dict(zip(("Mx", "My", "Mz"), M_B, strict=True))
+    values.update(zip(("Mqx", "Mqy", "Mqz"), Mq_B, strict=True))
+    values.update(zip(("MqX", "MqY", "MqZ"), tmatvec(A, Mq_B), strict=True))
     values.update(zip(("MX", "MY", "MZ"), tmatvec(A, M_B), strict=True))
     values.update(zip(("BX", "BY", "BZ"), B_N, strict=True))
     values.update(zip(("Bx", "By", "Bz"), matvec(A, B_N), strict=True))
