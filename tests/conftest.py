@@ -35,7 +35,14 @@ def examples():
     root = Path(__file__).resolve().parents[1] / "examples"
     sys.path.insert(0, str(root))
     try:
-        names = ["convergence", "charge_sweep", "torque_models", "reference_spinner", "fmpy_torque"]
+        names = [
+            "convergence",
+            "charge_sweep",
+            "torque_models",
+            "reference_spinner",
+            "fmpy_torque",
+            "charge_control",
+        ]
         return SimpleNamespace(**{n: importlib.import_module(n) for n in names})
     finally:
         sys.path.remove(str(root))

@@ -2,11 +2,8 @@
 increases, the charge stays within Q_max, the co-simulation follows a monolithic integration
 of the same closed loop), and the ten-orbit claims of docs/charge_control.md (slow)."""
 
-import importlib
 import math
 import shutil
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,7 +13,6 @@ from lorentz_fmu.physics.torque_unit import TorqueUnitModel, torque_parameters
 from lorentz_fmu.scenario import load
 from lorentz_fmu.verification.monolithic import simulate_monolithic
 
-ROOT = Path(__file__).resolve().parents[2]
 SHORT = 240.0  # s, the default run
 ANGLE_NOISE = 1e-12  # rad: |H| is kept by the attitude unit to its rtol 1e-12, so its direction
 Q_MAX = 1.0  # C
@@ -26,12 +22,8 @@ COSIM_REL_TOL = 1e-4
 
 
 @pytest.fixture(scope="module")
-def example():
-    sys.path.insert(0, str(ROOT / "examples"))
-    try:
-        return importlib.import_module("charge_control")
-    finally:
-        sys.path.remove(str(ROOT / "examples"))
+def example(examples):
+    return examples.charge_control
 
 
 @pytest.fixture(scope="module")

@@ -98,27 +98,14 @@ class ChargeController(GuardedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for v in VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
+        self._set_start_values(VARIABLES)
         self._charge: float | None = None  # C, the state once initialization ends (tau > 0)
         self._values = dict.fromkeys(_OUTPUTS, math.nan)
         self._dirty = True
         self._input_error = ""
-        register(self, VARIABLES, self._getter, self._setter)
+        register(self, VARIABLES, self._lazy_getter, self._setter)
 
     # --- FMI seam -----------------------------------------------------------------------
-    def _getter(self, name: str):
-        if name not in self._values:
-            return lambda: getattr(self, name)
-
-        def get() -> float:
-            if self._dirty:
-                self._evaluate()
-            return self._values[name]
-
-        return get
-
     def _setter(self, name: str):
         def set_(value) -> None:
             setattr(self, name, value)

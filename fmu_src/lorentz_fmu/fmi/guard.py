@@ -280,6 +280,25 @@ class GuardedSlave(Fmi2Slave):
             self.refuse(call, errors)
 
     # --- for subclasses -----------------------------------------------------------------
+    def _set_start_values(self, variables) -> None:
+        """Every parameter and input of ``variables`` (a unit's table) at its start value."""
+        for v in variables:
+            if v.causality != "output":
+                setattr(self, v.name, v.start)
+
+    def _lazy_getter(self, name: str):
+        """The getter of ``name``: an attribute, or an output of ``self._values`` that
+        ``self._evaluate()`` refreshes first when ``self._dirty`` (outputs evaluated when read)."""
+        if name not in self._values:
+            return lambda: getattr(self, name)
+
+        def get() -> float:
+            if self._dirty:
+                self._evaluate()
+            return self._values[name]
+
+        return get
+
     def _exit_initialization(self) -> None:
         raise NotImplementedError
 

@@ -195,9 +195,7 @@ class LorentzTorque(GuardedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for v in VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
+        self._set_start_values(VARIABLES)
         # NaN until a valid evaluation: the guard refuses to report a value never computed.
         self._values = dict.fromkeys(_OUTPUTS, math.nan)
         self._dirty = True  # outputs must be re-evaluated
@@ -207,20 +205,9 @@ class LorentzTorque(GuardedSlave):
         self._stop_time: float | None = None  # s, from fmi2SetupExperiment
         self._input_error = ""
         self._warned_norm = False
-        register(self, VARIABLES, self._getter, self._setter)
+        register(self, VARIABLES, self._lazy_getter, self._setter)
 
     # --- FMI seam -----------------------------------------------------------------------
-    def _getter(self, name: str):
-        if name not in self._values:
-            return lambda: getattr(self, name)
-
-        def get() -> float:
-            if self._dirty:
-                self._evaluate()
-            return self._values[name]
-
-        return get
-
     def _setter(self, name: str):
         is_input = name in _INPUTS
 

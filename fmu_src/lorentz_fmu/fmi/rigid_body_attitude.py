@@ -122,9 +122,7 @@ class RigidBodyAttitude(GuardedSlave):
 
     def __init__(self, **kwargs):
         super().__init__(**kwargs)
-        for v in VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
+        self._set_start_values(VARIABLES)
         self._y: list[float] | None = None  # state, set when initialization ends
         self._h = 0.0  # carried step size; 0 lets the integrator choose the first one
         self._steps = 0

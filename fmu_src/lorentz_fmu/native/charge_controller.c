@@ -25,18 +25,9 @@ static void cross3(const double a[3], const double b[3], double out[3])
 
 static int check_parameters(fmu_t *c, const fmu_state_t *s)
 {
-    int errors = 0;
-    for (int k = 0; k < CC_N_PARAMETERS; ++k) errors += fmu_check_range(c, CC_VARIABLES, k, s->r[k], 0);
+    int errors = fmu_check_ranges(c, CC_VARIABLES, s, 0, CC_N_PARAMETERS);
     const double *target = &s->r[CC_target_X];
-    double n = norm3(target);
-    if (!(isfinite(n) && n > 0.0)) {
-        char tup[3 * (PY_REPR_SIZE + 2) + 3], rn[PY_REPR_SIZE];
-        fmu_log(c, fmi2Error,
-                "parameters (target_X, target_Y, target_Z) = %s have norm %s (valid: finite and non-zero; the "
-                "target is normalized)",
-                py_tuple(target, 3, tup), py_repr(n, rn));
-        errors++;
-    }
+    errors += fmu_check_norm(c, "target_X, target_Y, target_Z", target, 3, norm3(target), "target");
     double q0 = s->r[CC_Q0], q_max = s->r[CC_Q_max];
     if (!errors && fabs(q0) > q_max) {
         char r0[PY_REPR_SIZE], rm[PY_REPR_SIZE];

@@ -73,7 +73,7 @@ int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int i
     return 1;
 }
 
-static int check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
+int fmu_check_ranges(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n)
 {
     int errors = 0;
     for (int k = base; k < base + n; ++k) {
@@ -125,7 +125,7 @@ static int sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int sky)
 
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky)
 {
-    int errors = check_table_range(c, vars, s, base, LT_N_FIRST) + check_table_range(c, vars, s, sky, SKY_N);
+    int errors = fmu_check_ranges(c, vars, s, base, LT_N_FIRST) + fmu_check_ranges(c, vars, s, sky, SKY_N);
     double a = s->r[base + LT_a], e = s->r[base + LT_e];
     if (!errors && a * (1.0 - e) < R_EARTH) {
         char ra[PY_REPR_SIZE], re[PY_REPR_SIZE];
@@ -141,7 +141,7 @@ int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_s
 
 int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base)
 {
-    int errors = check_table_range(c, vars, s, base, RBA_N_PARAMETERS);
+    int errors = fmu_check_ranges(c, vars, s, base, RBA_N_PARAMETERS);
     const double *I = &s->r[base + RBA_Ix];
     static const char *const names[3] = {"Ix", "Iy", "Iz"};
     if (!errors) {
@@ -161,16 +161,16 @@ int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state
     const double *q0 = &s->r[base + RBA_q1_0];
     double ss = 0.0;
     for (int k = 0; k < 4; ++k) ss += pow(q0[k], 2.0);
-    double qn = sqrt(ss);
-    if (!(isfinite(qn) && qn > 0.0)) {
-        char tup[4 * (PY_REPR_SIZE + 2) + 3], rq[PY_REPR_SIZE];
-        fmu_log(c, fmi2Error,
-                "parameters (q1_0, q2_0, q3_0, q4_0) = %s have norm %s (valid: finite and non-zero; the quaternion "
-                "is normalized)",
-                py_tuple(q0, 4, tup), py_repr(qn, rq));
-        errors++;
-    }
-    return errors;
+    return errors + fmu_check_norm(c, "q1_0, q2_0, q3_0, q4_0", q0, 4, sqrt(ss), "quaternion");
+}
+
+int fmu_check_norm(fmu_t *c, const char *names, const double *x, int n, double norm, const char *what)
+{
+    if (isfinite(norm) && norm > 0.0) return 0;
+    char tup[4 * (PY_REPR_SIZE + 2) + 3], rn[PY_REPR_SIZE];
+    fmu_log(c, fmi2Error, "parameters (%s) = %s have norm %s (valid: finite and non-zero; the %s is normalized)",
+            names, py_tuple(x, n, tup), py_repr(norm, rn), what);
+    return 1;
 }
 
 void torque_params_from(const fmu_state_t *s, int base, int sky, torque_params_t *p)

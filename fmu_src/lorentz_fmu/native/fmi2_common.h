@@ -115,6 +115,11 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
     ;
 /* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
+/* 0 if a parameter vector x of n <= 4 components (named "a, b, c") has a finite non-zero norm;
+ * else 1 with the Python units' message ("the <what> is normalized"). */
+int fmu_check_norm(fmu_t *c, const char *names, const double *x, int n, double norm, const char *what);
+/* fmu_check_range() of variables base .. base + n - 1 of s (Booleans have no range): the count. */
+int fmu_check_ranges(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n);
 /* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base;
  * the torque unit's jd0, field_model, nmax, orbit_model (appended to its table) at sky. */
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky);
