@@ -178,6 +178,10 @@ def test_a_rolled_back_step_is_redone_bit_identically(build):
         assert u.get(OUTPUTS) != first  # back at t = 3 s: the charge of then
         assert u.do_step(3.0, 1.0) == OK
         assert u.get(OUTPUTS) == first
+        # and through the serialized bytes
+        u.set_state(u.slave.deSerializeFMUstate(u.slave.serializeFMUstate(state)))
+        assert u.do_step(3.0, 1.0) == OK
+        assert u.get(OUTPUTS) == first
         u.free_state(state)
 
 
