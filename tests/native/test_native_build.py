@@ -56,8 +56,8 @@ def test_missing_compiler_gives_one_clear_message(tmp_path):
     assert not (tmp_path / "out").exists() or not list((tmp_path / "out").iterdir())
 
 
-@pytest.mark.slow  # builds all three again; the session fixture builds them through build_native()
-def test_command_line_builds_the_three_units(tmp_path):
+@pytest.mark.slow  # builds all four again; the session fixture builds them through build_native()
+def test_command_line_builds_the_four_units(tmp_path):
     proc = subprocess.run(
         [sys.executable, "-m", "lorentz_fmu.native_build", "--out", str(tmp_path)],
         capture_output=True,
@@ -65,7 +65,12 @@ def test_command_line_builds_the_three_units(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     names = sorted(Path(p).name for p in proc.stdout.split())
-    assert names == ["ChargedSpacecraft.fmu", "LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
+    assert names == [
+        "ChargeController.fmu",
+        "ChargedSpacecraft.fmu",
+        "LorentzTorque.fmu",
+        "RigidBodyAttitude.fmu",
+    ]
     assert native_build.native_is_current(tmp_path)
 
 
