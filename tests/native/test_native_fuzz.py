@@ -119,7 +119,9 @@ PROBE = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("model", ["LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft", "ChargeController"])
+@pytest.mark.parametrize(
+    "model", ["LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft", "ChargeController"]
+)
 @pytest.mark.parametrize("n_calls", [400, pytest.param(20000, marks=pytest.mark.slow)])
 def test_random_call_sequences_never_crash(model, n_calls, native_dir, tmp_path):
     proc = subprocess.run(
