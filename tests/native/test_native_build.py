@@ -66,6 +66,7 @@ def test_command_line_builds_the_four_units(tmp_path):
     assert proc.returncode == 0, proc.stderr
     names = sorted(Path(p).name for p in proc.stdout.split())
     assert names == [
+        "ChargeController.fmu",
         "ChargedSpacecraft.fmu",
         "EnvironmentTorques.fmu",
         "LorentzTorque.fmu",

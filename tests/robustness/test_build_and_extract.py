@@ -22,7 +22,7 @@ from pathlib import Path
 import fmpy
 import pytest
 from lorentz_fmu import build
-from lorentz_fmu.fmi import environment_torques, lorentz_torque, rigid_body_attitude
+from lorentz_fmu.fmi import charge_controller, environment_torques, lorentz_torque, rigid_body_attitude
 from lxml import etree
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -31,12 +31,19 @@ TABLES = {
     "LorentzTorque": lorentz_torque.VARIABLES,
     "RigidBodyAttitude": rigid_body_attitude.VARIABLES,
     "EnvironmentTorques": environment_torques.VARIABLES,
+    "ChargeController": charge_controller.VARIABLES,
 }
-SSP_UNITS = {  # the units each package embeds
+SSP_UNITS = {  # the units each package embeds (not the controller)
     "ChargedSpacecraft.ssp": ("LorentzTorque", "RigidBodyAttitude"),
     "ChargedSpacecraftEnvironment.ssp": ("LorentzTorque", "RigidBodyAttitude", "EnvironmentTorques"),
 }
-ARTEFACTS = ["LorentzTorque.fmu", "RigidBodyAttitude.fmu", "EnvironmentTorques.fmu", *SSP_UNITS]
+ARTEFACTS = [
+    "LorentzTorque.fmu",
+    "RigidBodyAttitude.fmu",
+    "EnvironmentTorques.fmu",
+    "ChargeController.fmu",
+    *SSP_UNITS,
+]
 
 
 def run_child(

@@ -11,6 +11,7 @@ SLAVE_MODULES = {
     "LorentzTorque": "lorentz_torque",
     "RigidBodyAttitude": "rigid_body_attitude",
     "EnvironmentTorques": "environment_torques",
+    "ChargeController": "charge_controller",
 }
 MODEL_IDENTIFIERS = tuple(SLAVE_MODULES)
 # The SSP packages `lorentz-fmu build` writes (lorentz_fmu.ssp.SYSTEMS): system -> its units'

@@ -15,9 +15,8 @@
 #include "vars_LorentzTorque.h"
 #include "vars_RigidBodyAttitude.h"
 
-static const char *const KIND_NAMES[] = {"?",     "LorentzTorque",     "RigidBodyAttitude", "ChargedSpacecraft",
-                                         "no-op", "EnvironmentTorques"};
-#define N_KINDS ((uint32_t)(sizeof KIND_NAMES / sizeof *KIND_NAMES))
+static const char *const KIND_NAMES[KIND_COUNT] = {
+    "?", "LorentzTorque", "RigidBodyAttitude", "ChargedSpacecraft", "no-op", "EnvironmentTorques", "ChargeController"};
 
 static const char *mode_name(fmu_mode_t m)
 {
@@ -92,8 +91,9 @@ int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s,
 #define SKY_ORBIT_MODEL (LT_orbit_model - LT_jd0)
 #define SKY_N (LT_orbit_model - LT_jd0 + 1)
 #define LT_N_FIRST (LT_cz + 1) /* the parameters before the inputs */
-/* compile-time check: the parameters are a..cz, then jd0..orbit_model (a negative size if not) */
-typedef char lt_parameter_layout_check[(LT_N_FIRST + SKY_N == LT_N_PARAMETERS && SKY_N == 4) ? 1 : -1];
+/* compile-time check: the parameters are a..cz, then jd0..orbit_model, then the Boolean
+ * charge_from_input (issue 14; no range) (a negative size if not) */
+typedef char lt_parameter_layout_check[(LT_N_FIRST + SKY_N + 1 == LT_N_PARAMETERS && SKY_N == 4) ? 1 : -1];
 
 /* sky.check_sky_parameters: the same checks and messages, after "parameter " as the Python
  * unit's parameter_errors() writes them. */
@@ -167,16 +167,16 @@ int rigid_body_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state
     const double *q0 = &s->r[base + RBA_q1_0];
     double ss = 0.0;
     for (int k = 0; k < 4; ++k) ss += pow(q0[k], 2.0);
-    double qn = sqrt(ss);
-    if (!(isfinite(qn) && qn > 0.0)) {
-        char tup[4 * (PY_REPR_SIZE + 2) + 3], rq[PY_REPR_SIZE];
-        fmu_log(c, fmi2Error,
-                "parameters (q1_0, q2_0, q3_0, q4_0) = %s have norm %s (valid: finite and non-zero; the quaternion "
-                "is normalized)",
-                py_tuple(q0, 4, tup), py_repr(qn, rq));
-        errors++;
-    }
-    return errors;
+    return errors + fmu_check_norm(c, "q1_0, q2_0, q3_0, q4_0", q0, 4, sqrt(ss), "quaternion");
+}
+
+int fmu_check_norm(fmu_t *c, const char *names, const double *x, int n, double norm, const char *what)
+{
+    if (isfinite(norm) && norm > 0.0) return 0;
+    char tup[4 * (PY_REPR_SIZE + 2) + 3], rn[PY_REPR_SIZE];
+    fmu_log(c, fmi2Error, "parameters (%s) = %s have norm %s (valid: finite and non-zero; the %s is normalized)",
+            names, py_tuple(x, n, tup), py_repr(norm, rn), what);
+    return 1;
 }
 
 void torque_params_from(const fmu_state_t *s, int base, int sky, torque_params_t *p)
@@ -705,7 +705,7 @@ static int state_valid(fmu_t *c, const char *fn, const fmu_state_t *s, int check
     }
     if (s->kind != UNIT->kind) {
         fmu_log(c, fmi2Error, "%s: the state belongs to a %s unit, not to %s; nothing was applied", fn,
-                s->kind < N_KINDS ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
+                s->kind < KIND_COUNT ? KIND_NAMES[s->kind] : "unknown", UNIT->model_identifier);
         return 0;
     }
     if (s->version != FMU_STATE_VERSION || s->size != sizeof *s) {

@@ -22,7 +22,9 @@ enum {
     KIND_RIGID_BODY_ATTITUDE = 2,
     KIND_CHARGED_SPACECRAFT = 3,
     KIND_NOOP = 4,
-    KIND_ENVIRONMENT_TORQUES = 5
+    KIND_ENVIRONMENT_TORQUES = 5,
+    KIND_CHARGE_CONTROLLER = 6,
+    KIND_COUNT
 };
 
 /* One variable of a unit's table (generated from the Python tables by native_build.py). */
@@ -114,11 +116,15 @@ void fmu_log(fmu_t *c, fmi2Status status, const char *fmt, ...)
     ;
 /* check_range() of fmi/variables.py for variable vr of table vars; logs the message. */
 int fmu_check_range(fmu_t *c, const fmu_var_t *vars, int vr, double value, int is_integer);
-/* check_range() of each of the n variables from value reference base on, logged; the count. */
+/* check_range() of each of the n variables from value reference base on, logged (Booleans
+ * have no range); the count. */
 int fmu_check_table_range(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int n);
 /* After valid ranges: the perigee a(1 - e) (a, e at a_vr, e_vr) above the Earth and the sky
  * parameters jd0, field_model, nmax, orbit_model (from sky on) consistent; logged, the count. */
 int orbit_sky_parameter_errors(fmu_t *c, const fmu_state_t *s, int a_vr, int e_vr, int sky);
+/* 0 if a parameter vector x of n <= 4 components (named "a, b, c") has a finite non-zero norm;
+ * else 1 with the Python units' message ("the <what> is normalized"). */
+int fmu_check_norm(fmu_t *c, const char *names, const double *x, int n, double norm, const char *what);
 /* Parameter checks of the Python units' parameter_errors(), on s at a value-reference base;
  * the torque unit's jd0, field_model, nmax, orbit_model (appended to its table) at sky. */
 int lorentz_torque_parameter_errors(fmu_t *c, const fmu_var_t *vars, const fmu_state_t *s, int base, int sky);

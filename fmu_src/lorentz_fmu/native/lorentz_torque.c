@@ -27,6 +27,21 @@ static void changed(fmu_t *c, int vr)
 
 static void restored(fmu_t *c) { c->dirty = c->params_changed = 1; }
 
+/* The Boolean parameter charge_from_input (issue 14): the torque of the input Q_in, not of Q. */
+static int charge_from_input(const fmu_state_t *s) { return s->i[LT_charge_from_input] != 0; }
+
+/* Why the charge input cannot give a torque (when the torque uses it), into why. */
+static int charge_problem(const fmu_state_t *s, char *why, size_t n)
+{
+    if (charge_from_input(s) && !isfinite(s->r[LT_Q_in])) {
+        char rq[PY_REPR_SIZE];
+        snprintf(why, n, "input charge Q_in = %s C must be finite (charge_from_input is true)",
+                 py_repr(s->r[LT_Q_in], rq));
+        return 1;
+    }
+    return 0;
+}
+
 static void refresh(fmu_t *c)
 {
     fmu_state_t *s = &c->s;
@@ -62,20 +77,25 @@ static void refresh(fmu_t *c)
     }
     static const int ORBIT_VR[12] = {LT_BX, LT_BY, LT_BZ, LT_B, LT_X, LT_Y, LT_Z, LT_VX, LT_VY, LT_VZ, LT_f, LT_r};
     for (int k = 0; k < 12; ++k) s->r[ORBIT_VR[k]] = orbit[k];
-    if (feedthrough_input_problem(s, LT_q1, LT_wx, why, sizeof why)) {
+    if (feedthrough_input_problem(s, LT_q1, LT_wx, why, sizeof why) || charge_problem(s, why, sizeof why)) {
         feedthrough_reject(c, why);
         return;
     }
     const double *q = &s->r[LT_q1], *w = &s->r[LT_wx];
     feedthrough_warn_norm(c, q);
-    double A[3][3], M_B[3], M_N[3], B_B[3];
-    torque_B(&c->tp, st, c->B_N, q, w, A, M_B);
+    double A[3][3], M_B[3], M_N[3], B_B[3], Mq_B[3], Mq_N[3];
+    int from_input = charge_from_input(s);
+    torque_B_charge(&c->tp, st, c->B_N, q, w, from_input ? s->r[LT_Q_in] : c->tp.Q, A, M_B);
     tmatvec(A, M_B, M_N);
     matvec(A, c->B_N, B_B);
-    double values[9] = {M_B[0], M_B[1], M_B[2], M_N[0], M_N[1], M_N[2], B_B[0], B_B[1], B_B[2]};
-    for (int k = 0; k < 9; ++k) {
+    torque_B_charge(&c->tp, st, c->B_N, q, w, 1.0, A, Mq_B); /* per coulomb: both models are linear in Q */
+    tmatvec(A, Mq_B, Mq_N);
+    double values[15] = {M_B[0],  M_B[1],  M_B[2],  M_N[0],  M_N[1],  M_N[2],  B_B[0], B_B[1],
+                         B_B[2],  Mq_N[0], Mq_N[1], Mq_N[2], Mq_B[0], Mq_B[1], Mq_B[2]};
+    for (int k = 0; k < 15; ++k) {
         if (!isfinite(values[k])) {
-            snprintf(why, sizeof why, "non-finite torque at t = %s s (check Q, d, h)", py_repr(t, rt));
+            snprintf(why, sizeof why, "non-finite torque at t = %s s (check %s, d, h)", py_repr(t, rt),
+                     from_input ? "Q_in" : "Q");
             feedthrough_reject(c, why);
             return;
         }
@@ -83,6 +103,8 @@ static void refresh(fmu_t *c)
     c->input_error[0] = '\0';
     for (int k = 0; k < 6; ++k) s->r[LT_Mx + k] = values[k];
     for (int k = 0; k < 3; ++k) s->r[LT_Bx + k] = values[6 + k];
+    for (int k = 0; k < 3; ++k) s->r[LT_MqX + k] = values[9 + k];
+    for (int k = 0; k < 3; ++k) s->r[LT_Mqx + k] = values[12 + k];
 }
 
 static fmi2Status do_step(fmu_t *c, double t, double h)
