@@ -23,7 +23,7 @@ def test_cli_build_writes_every_unit(tmp_path):
     assert proc.returncode == 0, proc.stderr
     names = sorted(p.name for p in tmp_path.iterdir())
     units = ["ChargeController.fmu", "EnvironmentTorques.fmu", "LorentzTorque.fmu", "RigidBodyAttitude.fmu"]
-    assert names == ["ChargedSpacecraft.ssp", "ChargedSpacecraftEnvironment.ssp", *units]
+    assert names == sorted(["ChargedSpacecraft.ssp", "ChargedSpacecraftEnvironment.ssp", *units])
 
 
 @pytest.mark.parametrize("name", ["LorentzTorque", "RigidBodyAttitude", "EnvironmentTorques"])
