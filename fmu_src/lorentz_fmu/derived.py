@@ -1,6 +1,6 @@
 """Derived outputs a user reads: the spin axis (the direction of the angular momentum H in
 the equatorial frame N) as right ascension and declination, its drift from the first row,
-and the spin rate. Computed here only; the CSV writer, the figure and the sweep use it.
+and the spin rate about it. Computed here only; the CSV writer, the figure and the sweep use it.
 
 Host side only (numpy): the FMUs never import it.
 """
@@ -14,10 +14,10 @@ DERIVED: dict[str, tuple[str, str]] = {
     "spin_ra": ("deg", "right ascension of H in N, in [0, 360)"),
     "spin_dec": ("deg", "declination of H in N, in [-90, 90]"),
     "spin_drift": ("deg", "angle of H from its direction at the first row"),
-    "spin_rate": ("rad/s", "|W|, the magnitude of the body rates"),
+    "spin_rate": ("rad/s", "W . H/|H| = 2 T_rot/|H|, the rate about the spin axis"),
 }
 # the attitude columns they are computed from
-SOURCES = ("HX", "HY", "HZ", "wx", "wy", "wz")
+SOURCES = ("HX", "HY", "HZ", "T_rot")
 
 
 def derived_columns(attitude: str = "attitude") -> list[str]:
@@ -43,7 +43,7 @@ def _columns(result: np.ndarray, attitude: str) -> list[np.ndarray]:
 
 def spin_axis(result: np.ndarray, attitude: str = "attitude") -> dict[str, np.ndarray]:
     """[deg, deg, deg, rad/s] The spin axis of every row of ``result`` (a structured array
-    with the ``attitude`` instance's HX, HY, HZ, wx, wy, wz columns).
+    with the ``attitude`` instance's HX, HY, HZ and T_rot columns).
 
     - ``spin_ra`` [deg]: right ascension of H in N, atan2(HY, HX), wrapped to [0, 360)
       (near the poles it is ill-conditioned; the figure unwraps it for display);
@@ -51,11 +51,13 @@ def spin_axis(result: np.ndarray, attitude: str = "attitude") -> dict[str, np.nd
     - ``spin_drift`` [deg]: the angle between H and H at the first row,
       atan2(|H0 x H|, H0 . H), which resolves angles down to round-off (the arccos of the
       dot product loses everything below about 1e-6 deg);
-    - ``spin_rate`` [rad/s]: |W| = sqrt(wx² + wy² + wz²).
+    - ``spin_rate`` [rad/s]: the rate about the spin axis, W . H/|H| = 2 T_rot/|H| (since
+      2 T = W . H). Without torque it is constant (T and |H| are), unlike |W|, which
+      nutation modulates: its change is the torque's effect on the spin.
 
-    A row with H = 0 has NaN direction angles; an empty result gives empty arrays.
+    A row with H = 0 has NaN angles and spin rate; an empty result gives empty arrays.
     """
-    hx, hy, hz, wx, wy, wz = _columns(result, attitude)
+    hx, hy, hz, t_rot = _columns(result, attitude)
     H = np.column_stack([hx, hy, hz])
     with np.errstate(invalid="ignore", divide="ignore"):
         norm = np.linalg.norm(H, axis=1)
@@ -68,12 +70,13 @@ def spin_axis(result: np.ndarray, attitude: str = "attitude") -> dict[str, np.nd
             drift = np.degrees(np.arctan2(np.linalg.norm(np.cross(h0, u), axis=1), u @ h0))
         else:
             drift = np.zeros(0)
-    ra[zero] = dec[zero] = drift[zero] = np.nan
+        rate = 2.0 * t_rot / norm
+    ra[zero] = dec[zero] = drift[zero] = rate[zero] = np.nan
     return {
         "spin_ra": ra,
         "spin_dec": dec,
         "spin_drift": drift,
-        "spin_rate": np.sqrt(wx * wx + wy * wy + wz * wz),
+        "spin_rate": rate,
     }
 
 

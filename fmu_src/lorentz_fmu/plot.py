@@ -25,6 +25,7 @@ def plot_columns(torque: str = "torque", attitude: str = "attitude") -> list[str
     """[1] The result columns :func:`plot_coupled` draws (one instance may be both, as in
     ChargedSpacecraft)."""
     cols = [f"{torque}.{v}" for v in ("Mx", "My", "Mz", "MX", "MY", "MZ", "B")] + source_columns(attitude)
+    cols += [f"{attitude}.{v}" for v in ("wx", "wy")]  # the transverse rate
     return list(dict.fromkeys(cols))
 
 
@@ -125,7 +126,7 @@ def plot_coupled(
     series = [
         (ra, "spin-axis RA", "deg", 1e-3),
         (spin["spin_dec"], "spin-axis Dec", "deg", 1e-3),
-        (spin["spin_rate"], "spin rate |W|", "rad/s", 1e-4),
+        (spin["spin_rate"], "spin rate\nW·H/|H|", "rad/s", 1e-4),
         (np.hypot(w["wx"], w["wy"]), "transverse rate\n√(wx²+wy²)", "rad/s", 0.0),
     ]
     for ax, (y, name, unit, small) in zip(axes[1:5], series, strict=True):

@@ -11,6 +11,7 @@ import numpy as np
 import pytest
 from fmpy.util import read_csv
 from lorentz_fmu import cli
+from scipy.spatial.transform import Rotation
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENARIO = ROOT / "examples" / "reference_spinner.toml"
@@ -30,15 +31,22 @@ def one_error(err: str) -> str:
 
 def test_selected_outputs_every_kth_step_with_derived_columns(fmu_dir, tmp_path, capsys):
     out = tmp_path / "r.csv"
-    cols = ["attitude.wx", "attitude.wy", "attitude.wz", "attitude.spin_rate", "attitude.spin_drift"]
+    state = [f"attitude.{v}" for v in ("wx", "wy", "wz", "q1", "q2", "q3", "q4", "HX", "HY", "HZ")]
+    cols = [*state, "attitude.spin_rate", "attitude.spin_drift"]
     args = ["--stop", 3, "--output-interval", "1 s", "--set", "torque.Q=1", "--build-dir", fmu_dir]
     code, err = run(capsys, SCENARIO, *args, *[a for c in cols for a in ("--output", c)], "--out", out)
     assert code == 0, err
     res = read_csv(str(out))
     assert res.dtype.names == ("time", *cols)
     assert np.array_equal(res["time"], [0.0, 1.0, 2.0, 3.0])
-    w = np.sqrt(res["attitude.wx"] ** 2 + res["attitude.wy"] ** 2 + res["attitude.wz"] ** 2)
-    assert np.max(np.abs(res["attitude.spin_rate"] - w)) < 1e-15 * 4  # rad/s, round-off of |W| ~ 3.6
+    # the rate about the spin axis W . H/|H|, with H rotated into B by scipy (scalar last; A(q)
+    # maps N to B, the inverse of scipy's active rotation), against the code's 2 T/|H|
+    column = {c: res[f"attitude.{c}"] for c in ("wx", "wy", "wz", "q1", "q2", "q3", "q4", "HX", "HY", "HZ")}
+    q = np.column_stack([column[c] for c in ("q1", "q2", "q3", "q4")])
+    H_B = Rotation.from_quat(q).inv().apply(np.column_stack([column[c] for c in ("HX", "HY", "HZ")]))
+    W = np.column_stack([column[c] for c in ("wx", "wy", "wz")])
+    want = np.sum(W * H_B, axis=1) / np.linalg.norm(H_B, axis=1)
+    assert np.max(np.abs(res["attitude.spin_rate"] - want)) < 1e-12  # rad/s (CSV's 17 digits)
     assert res["attitude.spin_drift"][0] == 0.0 and np.all(res["attitude.spin_drift"][1:] > 0.0)
 
 

@@ -10,14 +10,14 @@ from lorentz_fmu.derived import derived_columns, spin_axis, with_derived
 ANGLE_TOL_DEG = 1e-9  # round-off of a few operations on angles of order 100 deg
 
 
-def _result(t, H, W) -> np.ndarray:
-    cols = ["time"] + [f"attitude.{v}" for v in ("HX", "HY", "HZ", "wx", "wy", "wz")] + ["torque.B"]
+def _result(t, H, T=None) -> np.ndarray:
+    """A result with H in N [N.m.s] and the kinetic energy T [J] (0 if None)."""
+    cols = ["time"] + [f"attitude.{v}" for v in ("HX", "HY", "HZ", "T_rot")] + ["torque.B"]
     out = np.zeros(len(t), dtype=[(c, np.float64) for c in cols])
     out["time"] = t
     for i, v in enumerate(("HX", "HY", "HZ")):
         out[f"attitude.{v}"] = H[:, i]
-    for i, v in enumerate(("wx", "wy", "wz")):
-        out[f"attitude.{v}"] = W[:, i]
+    out["attitude.T_rot"] = 0.0 if T is None else T
     out["torque.B"] = 3e-5
     return out
 
@@ -28,17 +28,25 @@ def _unit(ra_deg, dec_deg) -> np.ndarray:
 
 
 def test_torque_free_axisymmetric_spinner():
-    # Torque-free axisymmetric body: H fixed in N; the body rates cone around the symmetry
-    # axis at the body nutation rate lam, |W| constant.
+    # Torque-free axisymmetric body I = diag(It, It, Ia): H fixed in N; the body rates cone
+    # around the symmetry axis at the body nutation rate lam. The rate about the spin axis is
+    # W . H_B / |H_B|, formed here in the body frame from W and I (the code uses 2T/|H|).
     t = np.linspace(0.0, 600.0, 601)
+    It, Ia = 8.5, 12.4  # kg.m2
     w_perp, wz, lam = 0.01, 0.5, 0.3
     W = np.column_stack([w_perp * np.cos(lam * t), w_perp * np.sin(lam * t), np.full_like(t, wz)])
-    H = 12.5 * np.repeat(_unit(123.0, -31.0), len(t), axis=0)
-    d = spin_axis(_result(t, H, W))
+    H_B = W * np.array([It, It, Ia])
+    H_norm = np.linalg.norm(H_B, axis=1)
+    T = 0.5 * np.sum(W * H_B, axis=1)
+    H = H_norm[:, None] * np.repeat(_unit(123.0, -31.0), len(t), axis=0)
+    d = spin_axis(_result(t, H, T))
     assert np.max(np.abs(d["spin_ra"] - 123.0)) < ANGLE_TOL_DEG
     assert np.max(np.abs(d["spin_dec"] + 31.0)) < ANGLE_TOL_DEG
     assert np.max(np.abs(d["spin_drift"])) < ANGLE_TOL_DEG
-    assert np.max(np.abs(d["spin_rate"] - math.hypot(w_perp, wz))) < 1e-15  # rad/s
+    want = np.sum(W * H_B, axis=1) / H_norm
+    assert np.max(np.abs(d["spin_rate"] - want)) < 4e-16 * wz * 4  # rad/s, a few ulps
+    # and it differs from |W| (which nutation would modulate if the body were asymmetric)
+    assert abs(d["spin_rate"][0] - np.linalg.norm(W[0])) > 1e-6
 
 
 def test_precessing_axis_at_a_known_rate():
@@ -48,7 +56,7 @@ def test_precessing_axis_at_a_known_rate():
     t = np.linspace(0.0, 5000.0, 1001)
     ra_true = np.degrees(omega * t)
     H = 3.0 * _unit(ra_true, 90.0 - math.degrees(alpha))
-    d = spin_axis(_result(t, H, np.zeros_like(H)))
+    d = spin_axis(_result(t, H))
     assert np.max(np.abs(d["spin_ra"] - ra_true % 360.0)) < ANGLE_TOL_DEG
     assert np.all((d["spin_ra"] >= 0.0) & (d["spin_ra"] < 360.0))
     assert np.max(np.abs(d["spin_dec"] - 50.0)) < ANGLE_TOL_DEG
@@ -60,7 +68,7 @@ def test_precessing_axis_at_a_known_rate():
 def test_wrap_of_right_ascension_across_zero():
     ra_true = np.array([358.0, 359.5, 0.5, 2.0])
     H = _unit(ra_true, 10.0)
-    d = spin_axis(_result(np.arange(4.0), H, np.zeros_like(H)))
+    d = spin_axis(_result(np.arange(4.0), H))
     assert np.max(np.abs(d["spin_ra"] - ra_true)) < ANGLE_TOL_DEG
 
 
@@ -68,27 +76,26 @@ def test_wrap_of_right_ascension_across_zero():
 def test_drift_resolves_tiny_angles(angle_rad):
     # arccos(H0 . H) cannot see below ~1e-8 rad; the drift must, to a relative 1e-6.
     H = np.array([[0.0, 0.0, 10.0], [10.0 * math.sin(angle_rad), 0.0, 10.0 * math.cos(angle_rad)]])
-    d = spin_axis(_result(np.arange(2.0), H, np.zeros_like(H)))
+    d = spin_axis(_result(np.arange(2.0), H))
     assert d["spin_drift"][0] == 0.0
     assert abs(math.radians(d["spin_drift"][1]) - angle_rad) < 1e-6 * angle_rad
 
 
 def test_zero_momentum_is_nan_not_an_error():
     H = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.0]])
-    d = spin_axis(_result(np.arange(2.0), H, np.zeros_like(H)))
+    d = spin_axis(_result(np.arange(2.0), H))
     assert np.isnan(d["spin_ra"][0]) and np.isnan(d["spin_dec"][0]) and np.isnan(d["spin_drift"]).all()
 
 
 def test_with_derived_appends_the_columns_and_keeps_the_rest():
     t = np.linspace(0.0, 10.0, 11)
     H = _unit(10.0 * t, 5.0)
-    W = np.column_stack([t, 2 * t, 2 * t])
-    res = _result(t, H, W)
+    res = _result(t, H, 1.5 * t)
     out = with_derived(res)
     assert list(out.dtype.names) == list(res.dtype.names) + derived_columns()
     for name in res.dtype.names:
         assert np.array_equal(out[name], res[name])
-    assert np.allclose(out["attitude.spin_rate"], 3 * t, rtol=1e-15, atol=0.0)  # |(1, 2, 2)| t
+    assert np.allclose(out["attitude.spin_rate"], 3 * t, rtol=1e-15, atol=0.0)  # 2 T / |H|, |H| = 1
     again = with_derived(out)  # idempotent: no duplicate columns
     assert again.dtype.names == out.dtype.names
     assert np.array_equal(again["attitude.spin_ra"], out["attitude.spin_ra"])
@@ -96,14 +103,14 @@ def test_with_derived_appends_the_columns_and_keeps_the_rest():
 
 def test_missing_columns_named():
     res = np.zeros(3, dtype=[("time", float), ("attitude.HX", float)])
-    with pytest.raises(KeyError, match=r"attitude\.HY.*attitude\.wz"):
+    with pytest.raises(KeyError, match=r"attitude\.HY.*attitude\.T_rot"):
         spin_axis(res)
 
 
 def test_other_instance_name():
     t = np.arange(3.0)
     H = _unit(np.array([1.0, 2.0, 3.0]), 0.0)
-    res = _result(t, H, np.zeros_like(H))
+    res = _result(t, H)
     res.dtype.names = [n.replace("attitude.", "sc.") for n in res.dtype.names]
     out = with_derived(res, attitude="sc")
     assert np.max(np.abs(out["sc.spin_ra"] - [1.0, 2.0, 3.0])) < ANGLE_TOL_DEG
@@ -130,7 +137,7 @@ def test_one_instance_that_is_both_units_gives_each_column_once():
     from lorentz_fmu.plot import plot_columns
 
     assert len(plot_columns("sc", "sc")) == len(set(plot_columns("sc", "sc"))) == 13
-    assert len(plot_columns()) == 13
+    assert len(plot_columns()) == 13  # 7 of the torque unit, H, T_rot, wx, wy
 
 
 @pytest.mark.slow  # matplotlib's import and rendering: seconds

@@ -76,7 +76,7 @@ def test_derived_outputs_are_computed_from_the_recorded_momentum(units):
     cols = ["attitude.spin_drift", "attitude.spin_rate", "torque.MX"]
     got = api.simulate(units, stop_time=STOP, step_size=STEP, output=cols, output_interval="10 steps")
     assert got.dtype.names == ("time", *cols)
-    sources = ["attitude.HX", "attitude.HY", "attitude.HZ", "attitude.wx", "attitude.wy", "attitude.wz"]
+    sources = ["attitude.HX", "attitude.HY", "attitude.HZ", "attitude.T_rot"]
     plain = api.simulate(units, stop_time=STOP, step_size=STEP, output=sources, output_interval="10 steps")
     want = with_derived(plain)
     for c in cols[:2]:

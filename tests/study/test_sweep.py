@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 from lorentz_fmu.api import run_scenario
 from lorentz_fmu.study import Study, StudyError, parse_vary, plan
+from scipy.spatial.transform import Rotation
 
 SCENARIO = Path(__file__).resolve().parents[2] / "examples" / "reference_spinner.toml"
 STOP, STEP = 20.0, 0.5  # s: short runs, the torque still moves H measurably at Q >= 1e-3 C
@@ -70,7 +71,7 @@ def test_bad_specs_name_the_option_and_value(vary, samples, words):
 
 def _direct(fmu_dir: Path, point: dict) -> dict[str, float]:
     """The summary of the same run done directly through the public API, from its columns."""
-    att = [f"attitude.{c}" for c in ("HX", "HY", "HZ", "wx", "wy", "wz")]
+    att = [f"attitude.{c}" for c in ("HX", "HY", "HZ", "wx", "wy", "wz", "q1", "q2", "q3", "q4")]
     res = run_scenario(
         SCENARIO,
         stop_time=STOP,
@@ -80,12 +81,18 @@ def _direct(fmu_dir: Path, point: dict) -> dict[str, float]:
         build_dir=fmu_dir,
     )
     H = np.column_stack([res[c] for c in att[:3]])
-    w = np.column_stack([res[c] for c in att[3:]])
+    w = np.column_stack([res[c] for c in att[3:6]])
+    q = np.column_stack([res[c] for c in att[6:]])
+    # the rate about the spin axis, W . H/|H|, with H rotated into B by scipy (scalar-last
+    # quaternions; A(q) maps N to B, the inverse of scipy's active rotation): independent of
+    # the code's 2 T/|H|
+    H_B = Rotation.from_quat(q).inv().apply(H)
+    spin = np.sum(w * H_B, axis=1) / np.linalg.norm(H_B, axis=1)
     M = np.column_stack([res[f"torque.{c}"] for c in ("MX", "MY", "MZ")])
     angle = math.atan2(np.linalg.norm(np.cross(H[0], H[-1])), H[0] @ H[-1])
     return {
         "drift_deg": math.degrees(angle),
-        "spin_rate_change_rad_s": np.linalg.norm(w[-1]) - np.linalg.norm(w[0]),
+        "spin_rate_change_rad_s": spin[-1] - spin[0],
         "peak_torque_Nm": np.abs(np.linalg.norm(M, axis=1)).max(),
     }
 
