@@ -242,7 +242,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     from .cosim import InterruptedRunError, SignalLatch
     from .study import Study, StudyError, choose_executor, dask_available, parse_vary, plan, plot_study
 
-    points = plan([parse_vary(v) for v in args.vary], args.samples, args.seed)
+    axes = [parse_vary(v) for v in args.vary]
+    points = plan(axes, args.samples, args.seed)
     workers = args.workers or ((os.cpu_count() or 1) if dask_available() else 1)
     out = Path(args.out) if args.out else Path(f"{Path(args.scenario).stem}_study.csv")
     if args.plot:
@@ -294,7 +295,8 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     )
     if args.plot:
         title = f"{Path(args.scenario).stem}: {study.job.stop - study.job.start:g} s at {study.job.step:g} s"
-        plot_study(rows, list(points[0]), args.plot, title=title)
+        display = {a.name: (a.unit, *study.display(a.name, a.unit)) for a in axes if a.unit}
+        plot_study(rows, list(points[0]), args.plot, title=title, display=display)
         print(f"wrote {args.plot}")
     return 0
 

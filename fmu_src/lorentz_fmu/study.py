@@ -362,6 +362,19 @@ class Study:
                     raise StudyError(f"--vary {name}: {value!r} must be finite")
         return [_as_declared(p, self.variables) for p in points]
 
+    def display(self, name: str, unit: str) -> tuple[float, float]:
+        """(factor, offset) of ``unit`` ("deg") for the parameter ``name`` ("torque.inc"):
+        the value in that unit is factor * value + offset; (1, 0) for "" or a unit it does not
+        accept (the study's check has refused those already)."""
+        from .quantities import accepted_units
+
+        instance, _, var = name.partition(".")
+        v = self.variables.get(instance, {}).get(var)
+        if not unit or v is None:
+            return 1.0, 0.0
+        accepts = accepted_units(v.unit or "", self.displays[instance].get(v.unit or "", {}))
+        return accepts.get(unit, (1.0, 0.0))
+
     @classmethod
     def from_scenario(
         cls,
@@ -711,9 +724,27 @@ def read_csv(path: str | Path) -> list[Row]:
         ]
 
 
-def plot_study(rows: Sequence[Row], varied: Sequence[str], path: str | Path, title: str = "") -> Path:
+def plot_study(
+    rows: Sequence[Row],
+    varied: Sequence[str],
+    path: str | Path,
+    title: str = "",
+    display: Mapping[str, tuple[str, float, float]] | None = None,
+) -> Path:
     """A PNG of the summary against the first varied parameter (one line per value of the
-    second when it takes a few values), log axes where the values span decades."""
+    second when it takes a few values), log axes where the values span decades. ``display``:
+    name -> (unit, factor, offset) to draw a parameter in the unit its SPEC was written in
+    (:meth:`Study.display`), e.g. "torque.inc" -> ("deg", 57.29..., 0)."""
+    shown_in = dict(display or {})
+
+    def shown(name: str, value: object) -> float:
+        _, factor, offset = shown_in.get(name, ("", 1.0, 0.0))
+        return factor * float(value) + offset  # type: ignore[arg-type]
+
+    def axis_label(name: str) -> str:
+        unit = shown_in.get(name, ("", 1.0, 0.0))[0]
+        return f"{name} [{unit}]" if unit else name
+
     import matplotlib
 
     matplotlib.use("Agg")
@@ -735,18 +766,19 @@ def plot_study(rows: Sequence[Row], varied: Sequence[str], path: str | Path, tit
     for ax, (col, label) in zip(axes, panels, strict=True):
         for key, group in sorted(groups.items(), key=lambda kv: str(kv[0])):
             group = sorted(group, key=lambda r: r[x_name])  # type: ignore[arg-type,return-value]
-            x = np.array([r[x_name] for r in group], dtype=float)
+            x = np.array([shown(x_name, r[x_name]) for r in group], dtype=float)
             y = np.abs(np.array([r[col] for r in group], dtype=float))
             style = "o-" if len(varied) <= (2 if few else 1) else "o"
-            ax.plot(x, y, style, ms=4, label=f"{second} = {key}" if few else None)
-        xs = np.array([r[x_name] for r in ok], dtype=float)
+            text = f"{axis_label(second)} = {shown(second, key):.4g}" if few and second is not None else None
+            ax.plot(x, y, style, ms=4, label=text)
+        xs = np.array([shown(x_name, r[x_name]) for r in ok], dtype=float)
         ys = np.abs(np.array([r[col] for r in ok], dtype=float))
         if len(xs) and xs.min() > 0 and xs.max() > 100 * xs.min():
             ax.set_xscale("log")
         pos = ys[ys > 0]
         if len(pos) and pos.max() > 100 * pos.min():
             ax.set_yscale("log")
-        ax.set_xlabel(x_name)
+        ax.set_xlabel(axis_label(x_name))
         ax.set_title(label, fontsize=10)
         ax.grid(alpha=0.3)
         if few:

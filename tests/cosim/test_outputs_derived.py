@@ -152,6 +152,6 @@ def test_the_figure_is_written_for_a_charged_spacecraft_result(tmp_path):
     H = 100.0 * _unit(30.0 + 1e-4 * t, 60.0)
     for i, v in enumerate(("HX", "HY", "HZ")):
         res[f"sc.{v}"] = H[:, i]
-    res["sc.wz"], res["sc.B"], res["sc.MX"] = 3.56, 3e-5, 1e-9 * np.sin(t)
+    res["sc.T_rot"], res["sc.B"], res["sc.MX"] = 0.5 * 100.0 * 3.56, 3e-5, 1e-9 * np.sin(t)  # |H| wz / 2
     path = plot_coupled(res, tmp_path / "f.png", "sc", "sc", title="synthetic")
     assert path.stat().st_size > 30_000
