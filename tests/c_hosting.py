@@ -25,6 +25,21 @@ HOST_CASES = {
         ["MggX", "MmagY", "MeddyZ", "MaeroX", "MsrpY", "MX", "Mz", "rho", "sunX", "illumination"],
         60.0,
     ),
+    # 100 steps of 1 s: the charge relaxes (tau = 20 s) toward the law's command for held inputs
+    "ChargeController": (
+        {
+            "tau": 20.0,
+            "target_X": 0.17,
+            "HX": 1.0,
+            "HY": -0.5,
+            "HZ": 44.0,
+            "MqX": 3e-5,
+            "MqY": -2e-5,
+            "MqZ": 1e-6,
+        },
+        ["Q", "angle", "Q_cmd", "fall_rate", "fall_rate_max"],
+        1.0,
+    ),
 }
 
 
