@@ -17,8 +17,8 @@ from ..physics.environment_unit import (
 )
 from ..physics.reference import ENVIRONMENT, PERIOD, EnvironmentParameters
 from . import lorentz_torque as lt
-from .feedthrough import FeedthroughSlave, input_problem
-from .variables import Var, check_range, flag, out, param
+from .feedthrough import FeedthroughSlave, input_problem, orbit_unit_parameter_errors
+from .variables import Var, flag, out, param
 
 _LT = {v.name: v for v in lt.VARIABLES}
 _ORBIT = ("a", "e", "inc", "raan", "argp", "f0", "mu", "orbit_model")
@@ -112,8 +112,7 @@ DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": PERIOD, "stepSize": 1.0}
 
 def parameter_errors(values: dict[str, float]) -> list[str]:
     """Messages for invalid parameters, one line each (empty if all are valid)."""
-    errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
-    return errors or lt.sky_errors(values)
+    return orbit_unit_parameter_errors(_PARAMS, values)
 
 
 class EnvironmentTorques(FeedthroughSlave):

@@ -14,10 +14,12 @@ from typing import ClassVar
 
 from pythonfmu.enums import Fmi2Status
 
+from ..physics import sky
+from ..physics.constants import R_EARTH
 from ..physics.epoch import SECONDS_PER_DAY
 from ..physics.igrf import check_jd
 from .guard import GuardedSlave, Mode, finite_number, vars_errors
-from .variables import Var, register
+from .variables import Var, check_range, register
 
 QUAT_NORM_TOL = 1e-6  # 1, input quaternions farther than this from unit norm are logged
 
@@ -32,6 +34,35 @@ def date_error(jd0: float, field_model: int, t: float, what: str) -> str:
     except ValueError as exc:
         return str(exc)
     return ""
+
+
+def sky_errors(values: dict[str, float]) -> list[str]:
+    """Messages for the orbit and sky parameters that are each in range but wrong together
+    (the perigee under the Earth, jd0 outside IGRF-14 for the field models that use it);
+    shared by every unit with LorentzTorque's orbit parameters."""
+    errors = []
+    a, e = values["a"], values["e"]
+    if a * (1.0 - e) < R_EARTH:
+        errors.append(
+            f"parameters a = {a!r} m and e = {e!r} put the perigee a(1 - e) = {a * (1 - e):.1f} m "
+            f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
+        )
+    if not errors:
+        # jd0 inside IGRF-14's years when a field model uses the date; the models are Integer
+        # variables, whole numbers by now (check_range and the FMU-state check)
+        models = (int(values["field_model"]), int(values["nmax"]), int(values["orbit_model"]))
+        try:
+            sky.check_sky_parameters(values["jd0"], *models)
+        except ValueError as exc:
+            errors.append(f"parameter {exc}")
+    return errors
+
+
+def orbit_unit_parameter_errors(params: dict[str, Var], values: dict[str, float]) -> list[str]:
+    """Messages for invalid ``values`` of a unit's parameters ``params`` (name -> Var), one
+    line each: every range first, then, if all are in range, :func:`sky_errors`."""
+    errors = [m for name, v in params.items() if (m := check_range(v, values[name]))]
+    return errors or sky_errors(values)
 
 
 def input_problem(slave) -> str:
@@ -62,9 +93,7 @@ class FeedthroughSlave(GuardedSlave):
 
     def __init__(self, **kwargs) -> None:
         super().__init__(**kwargs)
-        for v in self.VARIABLES:
-            if v.causality != "output":
-                setattr(self, v.name, v.start)
+        self._set_start_values(self.VARIABLES)
         # NaN until a valid evaluation: the guard refuses to report a value never computed.
         self._values = dict.fromkeys(self._OUTPUTS, math.nan)
         self._dirty = True  # outputs must be re-evaluated
@@ -74,7 +103,7 @@ class FeedthroughSlave(GuardedSlave):
         self._input_error = ""
         self._warned_norm = False
         self._cache_key: tuple | None = None  # (t, model) of the attitude-free part in _cache
-        register(self, self.VARIABLES, self._getter, self._setter)
+        register(self, self.VARIABLES, self._lazy_getter, self._setter)
 
     # --- for subclasses -----------------------------------------------------------------
     @staticmethod
@@ -93,17 +122,6 @@ class FeedthroughSlave(GuardedSlave):
         raise NotImplementedError
 
     # --- FMI seam -----------------------------------------------------------------------
-    def _getter(self, name: str):
-        if name not in self._values:
-            return lambda: getattr(self, name)
-
-        def get() -> float:
-            if self._dirty:
-                self._evaluate()
-            return self._values[name]
-
-        return get
-
     def _setter(self, name: str):
         is_input = name in self._INPUTS
 

@@ -8,7 +8,6 @@ just set, without a doStep; after doStep(t, h) they belong to t + h.
 
 import math
 
-from ..physics import sky
 from ..physics.constants import R_EARTH
 from ..physics.igrf import load_coefficients
 from ..physics.reference import PERIOD, TORQUE, TorqueParameters
@@ -19,8 +18,15 @@ from ..physics.torque_unit import (
     OUTPUTS,
     TorqueUnitModel,
 )
-from .feedthrough import QUAT_NORM_TOL, FeedthroughSlave, date_error, input_problem
-from .variables import Var, check_range, flag, inp, out, param
+from .feedthrough import (
+    QUAT_NORM_TOL,
+    FeedthroughSlave,
+    date_error,
+    input_problem,
+    orbit_unit_parameter_errors,
+    sky_errors,
+)
+from .variables import Var, flag, inp, out, param
 
 # pythonfmu imports the bundled package once per process, from the first instance's unzipped
 # folder, which the importer may delete while later instances run (fmpy's simulate_fmu, the
@@ -154,30 +160,7 @@ DEFAULT_EXPERIMENT = {"startTime": 0.0, "stopTime": PERIOD, "stepSize": 1.0}
 
 def parameter_errors(values: dict[str, float]) -> list[str]:
     """Messages for invalid parameters, one line each (empty if all are valid)."""
-    errors = [m for name, v in _PARAMS.items() if (m := check_range(v, values[name]))]
-    return errors or sky_errors(values)
-
-
-def sky_errors(values: dict[str, float]) -> list[str]:
-    """Messages for the orbit and sky parameters that are each in range but wrong together
-    (the perigee under the Earth, jd0 outside IGRF-14 for the field models that use it);
-    shared by every unit with LorentzTorque's orbit parameters."""
-    errors = []
-    a, e = values["a"], values["e"]
-    if a * (1.0 - e) < R_EARTH:
-        errors.append(
-            f"parameters a = {a!r} m and e = {e!r} put the perigee a(1 - e) = {a * (1 - e):.1f} m "
-            f"below the Earth's equatorial radius (valid: a(1 - e) >= {R_EARTH:.0f} m)"
-        )
-    if not errors:
-        # jd0 inside IGRF-14's years when a field model uses the date; the models are Integer
-        # variables, whole numbers by now (check_range and the FMU-state check)
-        models = (int(values["field_model"]), int(values["nmax"]), int(values["orbit_model"]))
-        try:
-            sky.check_sky_parameters(values["jd0"], *models)
-        except ValueError as exc:
-            errors.append(f"parameter {exc}")
-    return errors
+    return orbit_unit_parameter_errors(_PARAMS, values)
 
 
 class LorentzTorque(FeedthroughSlave):

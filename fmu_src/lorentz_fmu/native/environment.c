@@ -26,7 +26,7 @@ typedef char et_layout_check[(ET_MggX + N_ATTITUDE_OUT == ET_rho && ET_rho + N_O
 
 static int check_parameters(fmu_t *c, const fmu_state_t *s)
 {
-    /* environment_torques.parameter_errors: every range, then lorentz_torque.sky_errors */
+    /* environment_torques.parameter_errors: every range, then feedthrough.sky_errors */
     int errors = fmu_check_table_range(c, ET_VARIABLES, s, 0, ET_N_PARAMETERS);
     return errors ? errors : orbit_sky_parameter_errors(c, s, ET_a, ET_e, ET_jd0);
 }
