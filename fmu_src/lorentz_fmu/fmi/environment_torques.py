@@ -123,15 +123,9 @@ class EnvironmentTorques(FeedthroughSlave):
     SCALE_HINT = "check a, mu"
     _parameter_errors = staticmethod(parameter_errors)
 
-    def _check_parameters(self) -> list[str]:
-        errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
-        self._valid = not errors
-        if self._valid:
-            self._model = EnvironmentUnitModel(
-                EnvironmentParameters(**{n: getattr(self, n) for n in _PARAMS})
-            )
-        self._params_changed = False
-        return errors
+    @staticmethod
+    def _make_model(values: dict) -> EnvironmentUnitModel:
+        return EnvironmentUnitModel(EnvironmentParameters(**values))
 
     def _evaluate(self) -> None:
         env = self._attitude_free("environment")

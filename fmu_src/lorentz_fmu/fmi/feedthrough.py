@@ -5,7 +5,7 @@ doStep; after doStep(t, h) they belong to t + h. LorentzTorque and EnvironmentTo
 
 A subclass sets ``VARIABLES`` (its table), ``NO_INPUT_OUTPUTS`` (the outputs that need no
 input, checked finite at initialization) and ``SCALE_HINT`` (the parameters to blame if they
-are not), and implements ``_parameter_errors``, ``_check_parameters`` and ``_evaluate``.
+are not), and implements ``_parameter_errors``, ``_make_model`` and ``_evaluate``.
 Standard library only (besides pythonfmu).
 """
 
@@ -111,9 +111,20 @@ class FeedthroughSlave(GuardedSlave):
         """Messages for invalid parameters ``values`` (name -> value), one line each."""
         raise NotImplementedError
 
+    @staticmethod
+    def _make_model(values: dict):
+        """The unit's physics model for the checked parameters ``values`` (name -> value)."""
+        raise NotImplementedError
+
     def _check_parameters(self) -> list[str]:
         """Check the present parameters, set self._valid and, if valid, a new self._model."""
-        raise NotImplementedError
+        values = {n: getattr(self, n) for n in self._PARAMS}
+        errors = self._parameter_errors(values)
+        self._valid = not errors
+        if self._valid:
+            self._model = self._make_model(values)
+        self._params_changed = False
+        return errors
 
     def _evaluate(self) -> None:
         """Fill self._values for the current time and inputs (start with

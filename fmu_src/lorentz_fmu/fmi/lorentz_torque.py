@@ -172,13 +172,9 @@ class LorentzTorque(FeedthroughSlave):
     _parameter_errors = staticmethod(parameter_errors)
 
     # --- physics calls ------------------------------------------------------------------
-    def _check_parameters(self) -> list[str]:
-        errors = parameter_errors({n: getattr(self, n) for n in _PARAMS})
-        self._valid = not errors
-        if self._valid:
-            self._model = TorqueUnitModel(TorqueParameters(**{n: getattr(self, n) for n in _MODEL_PARAMS}))
-        self._params_changed = False
-        return errors
+    @staticmethod
+    def _make_model(values: dict) -> TorqueUnitModel:
+        return TorqueUnitModel(TorqueParameters(**{n: values[n] for n in _MODEL_PARAMS}))
 
     def _evaluate(self) -> None:
         """Fill self._values for the current time and inputs; on bad input keep the last
@@ -195,8 +191,7 @@ class LorentzTorque(FeedthroughSlave):
             return
         q_unit = self._unit_quaternion()
         w_B = (self.wx, self.wy, self.wz)
-        values = self._model.attitude_outputs(q_unit, w_B, st, B_N, self._charge())
-        per_coulomb = self._model.charge_outputs(q_unit, w_B, st, B_N)
+        values, per_coulomb = self._model.attitude_and_charge_outputs(q_unit, w_B, st, B_N, self._charge())
         if not all(math.isfinite(x) for x in (*values, *per_coulomb)):
             self._reject(f"non-finite torque at t = {t!r} s (check {self._charge_name()}, d, h)")
             return

@@ -93,7 +93,18 @@ class TorqueUnitModel:
     def charge_outputs(self, q_unit: Quat, w_B: Vec3, st: OrbitState, B_N: Vec3) -> tuple[float, ...]:
         """The CHARGE_OUTPUTS [N.m/C]: the torque of a charge of 1 C, in N then in B (both
         models are linear in Q, so M = Q M_q)."""
+        return self._per_coulomb(dcm(q_unit), w_B, st, B_N)
+
+    def attitude_and_charge_outputs(
+        self, q_unit: Quat, w_B: Vec3, st: OrbitState, B_N: Vec3, Q: float | None = None
+    ) -> tuple[tuple[float, ...], tuple[float, ...]]:
+        """[N.m, T], [N.m/C] :meth:`attitude_outputs` and :meth:`charge_outputs` together, with
+        one attitude matrix (the slave evaluates both at every exchange)."""
         A_BN = dcm(q_unit)
+        M_B = self.torque_B(A_BN, w_B, st, B_N, Q)
+        return (*M_B, *tmatvec(A_BN, M_B), *matvec(A_BN, B_N)), self._per_coulomb(A_BN, w_B, st, B_N)
+
+    def _per_coulomb(self, A_BN, w_B: Vec3, st: OrbitState, B_N: Vec3) -> tuple[float, ...]:
         Mq_B = self.torque_B(A_BN, w_B, st, B_N, 1.0)
         return (*tmatvec(A_BN, Mq_B), *Mq_B)
 
@@ -103,10 +114,10 @@ class TorqueUnitModel:
         st, B_N = self.orbit(t)
         n = math.sqrt(sum(x * x for x in q))
         q_unit = (q[0] / n, q[1] / n, q[2] / n, q[3] / n)
-        att = self.attitude_outputs(q_unit, w_B, st, B_N, Q)
+        att, per_coulomb = self.attitude_and_charge_outputs(q_unit, w_B, st, B_N, Q)
         values = dict(zip(ATTITUDE_OUTPUTS, att, strict=True))
         values.update(zip(ORBIT_OUTPUTS, self.orbit_outputs(st, B_N), strict=True))
-        values.update(zip(CHARGE_OUTPUTS, self.charge_outputs(q_unit, w_B, st, B_N), strict=True))
+        values.update(zip(CHARGE_OUTPUTS, per_coulomb, strict=True))
         return {k: values[k] for k in OUTPUTS}
 
     def torque_function(self):
